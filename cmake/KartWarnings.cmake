@@ -1,0 +1,30 @@
+# Common compile settings for the project's own targets.
+add_library(kart_warnings INTERFACE)
+target_compile_options(kart_warnings INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wno-missing-field-initializers>)
+
+# kart_assert_no_dds(TARGET): fails the configure step if TARGET links Fast DDS directly or through a dependency
+# that CMake can see at configure time.
+function(kart_assert_no_dds target)
+  set(seen "")
+  set(queue ${target})
+  while(queue)
+    list(POP_FRONT queue current)
+    if(current IN_LIST seen)
+      continue()
+    endif()
+    list(APPEND seen ${current})
+    if(current MATCHES "^(fastrtps|fastcdr|kart_dds.*|kart_participant.*)$")
+      message(FATAL_ERROR "core library ${target} links ${current}: core libraries must not depend on DDS")
+    endif()
+    if(TARGET ${current})
+      get_target_property(libs ${current} LINK_LIBRARIES)
+      get_target_property(ilibs ${current} INTERFACE_LINK_LIBRARIES)
+      foreach(lib IN LISTS libs ilibs)
+        if(lib AND NOT lib MATCHES "NOTFOUND$" AND NOT lib MATCHES "^\\$<")
+          list(APPEND queue ${lib})
+        endif()
+      endforeach()
+    endif()
+  endwhile()
+endfunction()

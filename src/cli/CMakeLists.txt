@@ -1,0 +1,21 @@
+# The `kart` program. Command files are named cmd_<module>_<name>.cpp and are built when their core module
+# is; participant commands come from the participant libraries.
+set(kart_cli_sources main.cpp)
+file(GLOB cmd_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+# cmd_common_*.cpp files need only kart_common.
+set(kart_cli_libs kart_common CLI11::CLI11)
+foreach(f IN LISTS cmd_files)
+  get_filename_component(base ${f} NAME_WE)
+  string(REGEX REPLACE "^cmd_([a-z]+)_.*$" "\\1" module ${base})
+  if(module IN_LIST KART_ENABLED_MODULES)
+    list(APPEND kart_cli_sources ${f})
+    list(APPEND kart_cli_libs kart_${module})
+  endif()
+endforeach()
+add_executable(kart ${kart_cli_sources})
+target_include_directories(kart PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+list(REMOVE_DUPLICATES kart_cli_libs)
+target_link_libraries(kart PRIVATE ${kart_cli_libs} kart_warnings)
+if(TARGET kart_participants)
+  target_link_libraries(kart PRIVATE kart_participants)
+endif()

@@ -1,0 +1,74 @@
+#include "kart/common/config.hpp"
+
+#include <fstream>
+#include <sstream>
+
+namespace kart::config {
+
+Reader::Reader(YAML::Node node, std::string where) : node_(std::move(node)), where_(std::move(where)) {
+  if (node_ && !node_.IsNull() && !node_.IsMap()) throw ConfigError(where_ + ": expected a map of key: value");
+}
+
+Reader Reader::from_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open the file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return from_string(text.str(), path);
+}
+
+Reader Reader::from_string(const std::string& text, const std::string& where) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(where + ":" + std::to_string(e.mark.line + 1) + ": YAML does not parse: " + e.msg);
+  }
+  if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  return Reader(root, where);
+}
+
+bool Reader::has(const std::string& key) const { return node_ && node_[key].IsDefined() && !node_[key].IsNull(); }
+
+void Reader::get_deg_as_rad(const std::string& key, double& value_rad) {
+  constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+  double deg = value_rad / kDegToRad;
+  get(key, deg);
+  value_rad = deg * kDegToRad;
+}
+
+void Reader::get_deg_as_rad(const std::string& key, float& value_rad) {
+  double v = value_rad;
+  get_deg_as_rad(key, v);
+  value_rad = static_cast<float>(v);
+}
+
+Reader Reader::child(const std::string& key) {
+  used_.insert(key);
+  YAML::Node n = node_ ? node_[key] : YAML::Node();
+  if (n.IsDefined() && !n.IsNull() && !n.IsMap()) fail(key, "expected a map");
+  if (!n.IsDefined() || n.IsNull()) n = YAML::Node(YAML::NodeType::Map);
+  return Reader(n, where_ + ": " + key);
+}
+
+void Reader::finish() {
+  if (!node_ || !node_.IsMap()) return;
+  for (const auto& kv : node_) {
+    const std::string key = kv.first.as<std::string>();
+    if (!used_.count(key)) {
+      const int line = kv.first.Mark().line + 1;
+      throw ConfigError(where_ + (line > 0 ? " (line " + std::to_string(line) + ")" : std::string()) +
+                        ": unknown key '" + key + "'");
+    }
+  }
+}
+
+void Reader::fail(const std::string& key, const std::string& reason) const {
+  throw ConfigError(where_ + ": " + key + ": " + reason);
+}
+
+void require_that(bool ok, const std::string& where, const std::string& key, const std::string& reason) {
+  if (!ok) throw ConfigError(where + ": " + key + ": " + reason);
+}
+
+}  // namespace kart::config

@@ -1,0 +1,306 @@
+#include "participant.hpp"
+
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <net/if.h>
+#include <netinet/in.h>
+#include <unistd.h>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "kart/common/log.hpp"
+
+namespace kart::dds {
+namespace fs = std::filesystem;
+using eprosima::fastdds::dds::DomainParticipantFactory;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+constexpr const char* kLog = "dds";
+
+std::string env_or(const char* name, const std::string& fallback) {
+  const char* v = std::getenv(name);
+  return (v && *v) ? std::string(v) : fallback;
+}
+
+std::string self_dir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string(".") : exe.parent_path().string();
+}
+
+int resolve_domain(const DdsOptions& o) {
+  if (o.domain_id >= 0) return o.domain_id;
+  for (const char* var : {"KART_DOMAIN_ID", "ROS_DOMAIN_ID"}) {
+    const char* v = std::getenv(var);
+    if (v && *v) {
+      char* end = nullptr;
+      const long d = std::strtol(v, &end, 10);
+      if (*end != '\0' || d < 0 || d > 232) throw DdsError(std::string(var) + "='" + v + "' is not a domain id 0..232");
+      return static_cast<int>(d);
+    }
+  }
+  return 0;
+}
+
+void replace_all(std::string& text, const std::string& from, const std::string& to) {
+  for (std::size_t pos = text.find(from); pos != std::string::npos; pos = text.find(from, pos + to.size()))
+    text.replace(pos, from.size(), to);
+}
+
+std::string describe_transports(const eprosima::fastdds::dds::DomainParticipantQos& qos) {
+  std::ostringstream os;
+  bool first = true;
+  for (const auto& t : qos.transport().user_transports) {
+    if (!first) os << " + ";
+    first = false;
+    if (auto shm = std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t)) {
+      os << "SHM(segment " << shm->segment_size() / 1024 << " KiB)";
+    } else if (auto udp = std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(t)) {
+      os << "UDPv4(";
+      if (udp->interfaceWhiteList.empty()) os << "all interfaces";
+      for (std::size_t i = 0; i < udp->interfaceWhiteList.size(); ++i)
+        os << (i ? "," : "") << udp->interfaceWhiteList[i];
+      os << ", max msg " << udp->maxMessageSize << ", rcvbuf " << udp->receiveBufferSize << ")";
+    } else {
+      os << "other";
+    }
+  }
+  if (qos.transport().use_builtin_transports) os << (first ? "" : " + ") << "built-in transports";
+  return os.str();
+}
+}  // namespace
+
+void add_dds_options(CLI::App& app, DdsOptions& o) {
+  app.add_option("--dds-profiles", o.profiles_file,
+                 "Fast DDS XML profiles file (default: $FASTRTPS_DEFAULT_PROFILES_FILE, else profiles/dds/single_host.xml)");
+  app.add_option("--dds-participant-profile", o.participant_profile, "participant profile name in that file")
+      ->capture_default_str();
+  app.add_option("--domain", o.domain_id, "DDS domain id (default: $KART_DOMAIN_ID, $ROS_DOMAIN_ID, else 0)")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--dds-interface", o.interface_name, "network interface for the multi-host profiles (e.g. eth0)");
+  app.add_option("--discovery-server", o.discovery_server, "HOST:PORT of a Fast DDS discovery server");
+}
+
+std::string profiles_dir() {
+  if (const char* v = std::getenv("KART_PROFILES"); v && *v) return v;
+  const fs::path beside = fs::path(self_dir()) / ".." / ".." / "profiles";
+  if (fs::exists(beside / "dds")) return fs::weakly_canonical(beside).string();
+  const fs::path share = fs::path(self_dir()) / ".." / "share" / "kart" / "profiles";
+  if (fs::exists(share / "dds")) return fs::weakly_canonical(share).string();
+  return "/usr/share/kart/profiles";
+}
+
+std::string resolve_profiles_file(const DdsOptions& o) {
+  if (!o.profiles_file.empty()) return o.profiles_file;
+  const std::string env = env_or("FASTRTPS_DEFAULT_PROFILES_FILE", "");
+  if (!env.empty()) return env;
+  return profiles_dir() + "/dds/single_host.xml";
+}
+
+std::string interface_ipv4(const std::string& name) {
+  struct ifaddrs* list = nullptr;
+  if (::getifaddrs(&list) != 0) throw DdsError("cannot list network interfaces");
+  std::string found;
+  for (auto* a = list; a; a = a->ifa_next) {
+    if (!a->ifa_addr || a->ifa_addr->sa_family != AF_INET || name != a->ifa_name) continue;
+    char buf[INET_ADDRSTRLEN];
+    ::inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(a->ifa_addr)->sin_addr, buf, sizeof buf);
+    found = buf;
+    break;
+  }
+  ::freeifaddrs(list);
+  if (found.empty()) throw DdsError("network interface '" + name + "' does not exist or has no IPv4 address");
+  return found;
+}
+
+std::string expand_placeholders(const std::string& xml, const DdsOptions& o, const std::string& file) {
+  std::string text = xml;
+  replace_all(text, "@KART_DOMAIN_ID@", std::to_string(resolve_domain(o)));
+  if (text.find("@KART_INTERFACE_ADDRESS@") != std::string::npos) {
+    const std::string iface = o.interface_name.empty() ? env_or("KART_DDS_INTERFACE", "") : o.interface_name;
+    if (iface.empty())
+      throw DdsError(file + " needs a network interface: pass --dds-interface NAME or set KART_DDS_INTERFACE");
+    replace_all(text, "@KART_INTERFACE_ADDRESS@", interface_ipv4(iface));
+  }
+  if (text.find("@KART_DISCOVERY_SERVER_") != std::string::npos) {
+    const std::string server = o.discovery_server.empty() ? env_or("KART_DISCOVERY_SERVER", "") : o.discovery_server;
+    const auto colon = server.rfind(':');
+    if (server.empty() || colon == std::string::npos || colon == 0 || colon + 1 == server.size())
+      throw DdsError(file + " needs a discovery server: pass --discovery-server HOST:PORT or set KART_DISCOVERY_SERVER");
+    replace_all(text, "@KART_DISCOVERY_SERVER_ADDRESS@", server.substr(0, colon));
+    replace_all(text, "@KART_DISCOVERY_SERVER_PORT@", server.substr(colon + 1));
+  }
+  std::smatch m;
+  if (std::regex_search(text, m, std::regex("@KART_[A-Z_]+@")))
+    throw DdsError(file + ": unknown placeholder " + m.str());
+  return text;
+}
+
+Participant::Participant(const DdsOptions& options, const std::string& name) : name_(name) {
+  const std::string file = resolve_profiles_file(options);
+  // Fast DDS would load this file (and ./DEFAULT_FASTRTPS_PROFILES.xml) on its own, before placeholders are
+  // filled in; we load it ourselves, once.
+  ::unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+  ::setenv("SKIP_DEFAULT_XML_FILE", "1", 1);
+  std::ifstream in(file);
+  if (!in) throw DdsError("cannot open DDS profiles file '" + file + "'");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  const std::string xml = expand_placeholders(buf.str(), options, file);
+
+  auto* factory = DomainParticipantFactory::get_instance();
+  if (factory->load_XML_profiles_string(xml.c_str(), xml.size()) != ReturnCode_t::RETCODE_OK)
+    throw DdsError(file + ": Fast DDS could not parse the XML profiles (not well-formed or invalid tags)");
+  eprosima::fastdds::dds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(options.participant_profile, qos) != ReturnCode_t::RETCODE_OK)
+    throw DdsError(file + ": no participant profile named '" + options.participant_profile + "'");
+  qos.name(name);
+  const int domain = resolve_domain(options);
+  participant_ = factory->create_participant(domain, qos);
+  if (!participant_)
+    throw DdsError("could not create the DDS participant from profile '" + options.participant_profile + "' in " + file);
+  publisher_ = participant_->create_publisher(eprosima::fastdds::dds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(eprosima::fastdds::dds::SUBSCRIBER_QOS_DEFAULT);
+  if (!publisher_ || !subscriber_) {
+    factory->delete_participant(participant_);
+    throw DdsError("could not create the DDS publisher/subscriber");
+  }
+  const auto& pq = participant_->get_qos();
+  const auto protocol = pq.wire_protocol().builtin.discovery_config.discoveryProtocol;
+  std::ostringstream os;
+  os << "profile '" << options.participant_profile << "' from " << file << ": domain " << domain
+     << ", transports " << describe_transports(pq) << ", discovery "
+     << (protocol == eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT ? "client of a discovery server"
+                                                                           : "simple (multicast)");
+  description_ = os.str();
+  KART_LOG_INFO(kLog, "%s: %s", name.c_str(), description_.c_str());
+}
+
+Participant::~Participant() {
+  if (!participant_) return;
+  // Readers and writers first (their listeners stay alive until after), then topics, then the participant.
+  participant_->delete_contained_entities();
+  DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  participant_ = nullptr;
+}
+
+eprosima::fastdds::dds::Topic* Participant::topic_for(const std::string& topic, const std::string& type_name,
+                                                      eprosima::fastdds::dds::TypeSupport type) {
+  if (auto it = topics_.find(topic); it != topics_.end()) {
+    if (it->second->get_type_name() != type_name)
+      throw DdsError("topic " + topic + " already exists with type " + it->second->get_type_name());
+    return it->second;
+  }
+  type->setName(type_name.c_str());
+  const auto rc = participant_->register_type(type, type_name);
+  if (rc != ReturnCode_t::RETCODE_OK && rc != ReturnCode_t::RETCODE_PRECONDITION_NOT_MET)
+    throw DdsError("could not register type " + type_name);
+  auto* t = participant_->create_topic(topic, type_name, eprosima::fastdds::dds::TOPIC_QOS_DEFAULT);
+  if (!t) throw DdsError("could not create topic " + topic + " of type " + type_name);
+  topics_[topic] = t;
+  return t;
+}
+
+namespace {
+class WriterListener final : public eprosima::fastdds::dds::DataWriterListener {
+ public:
+  WriterListener(std::string topic, std::shared_ptr<std::atomic<int>> matched)
+      : topic_(std::move(topic)), matched_(std::move(matched)) {}
+  void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                              const eprosima::fastdds::dds::PublicationMatchedStatus& s) override {
+    matched_->store(s.current_count);
+    detail::wait_counter(nullptr, 0, std::chrono::milliseconds(0));  // wake waiters
+  }
+  void on_offered_incompatible_qos(eprosima::fastdds::dds::DataWriter*,
+                                   const eprosima::fastdds::dds::OfferedIncompatibleQosStatus& s) override {
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "%s: a reader requested incompatible QoS (policy id %u)",
+                          topic_.c_str(), static_cast<unsigned>(s.last_policy_id));
+  }
+
+ private:
+  std::string topic_;
+  std::shared_ptr<std::atomic<int>> matched_;
+};
+
+std::mutex g_wait_mutex;
+std::condition_variable g_wait_cv;
+}  // namespace
+
+eprosima::fastdds::dds::DataWriter* Participant::create_writer(eprosima::fastdds::dds::Topic* topic,
+                                                               const std::string& profile,
+                                                               std::shared_ptr<std::atomic<int>> matched) {
+  eprosima::fastdds::dds::DataWriterQos qos;
+  if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK)
+    throw DdsError("no data_writer profile named '" + profile + "' (for " + topic->get_name() + ")");
+  auto listener = std::make_unique<WriterListener>(topic->get_name(), std::move(matched));
+  auto* w = publisher_->create_datawriter(topic, qos, listener.get(), eprosima::fastdds::dds::StatusMask::all());
+  if (!w)
+    throw DdsError("could not create the writer of " + topic->get_name() + " with profile '" + profile +
+                   "' (with data-sharing ON this means the type or the host cannot use it)");
+  writer_listeners_.push_back(std::move(listener));
+  return w;
+}
+
+eprosima::fastdds::dds::DataReader* Participant::create_reader(
+    eprosima::fastdds::dds::Topic* topic, const std::string& profile,
+    std::unique_ptr<eprosima::fastdds::dds::DataReaderListener> listener) {
+  eprosima::fastdds::dds::DataReaderQos qos;
+  if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK)
+    throw DdsError("no data_reader profile named '" + profile + "' (for " + topic->get_name() + ")");
+  auto* r = subscriber_->create_datareader(topic, qos, listener.get(), eprosima::fastdds::dds::StatusMask::all());
+  if (!r)
+    throw DdsError("could not create the reader of " + topic->get_name() + " with profile '" + profile + "'");
+  reader_listeners_.push_back(std::move(listener));
+  return r;
+}
+
+bool ReaderHandle::wait_for_matched(int n, std::chrono::milliseconds timeout) const {
+  return detail::wait_counter(matched_, n, timeout);
+}
+
+namespace detail {
+bool wait_counter(const std::shared_ptr<std::atomic<int>>& counter, int n, std::chrono::milliseconds timeout) {
+  if (!counter) {
+    std::lock_guard<std::mutex> lock(g_wait_mutex);
+    g_wait_cv.notify_all();
+    return true;
+  }
+  std::unique_lock<std::mutex> lock(g_wait_mutex);
+  return g_wait_cv.wait_for(lock, timeout, [&] { return counter->load() >= n; });
+}
+
+void log_take_failure(const char* topic, int code) {
+  KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "%s: take failed with code %d", topic, code);
+}
+
+void ReaderListenerBase::on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                                                 const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) {
+  matched->store(s.current_count);
+  wait_counter(nullptr, 0, std::chrono::milliseconds(0));
+}
+void ReaderListenerBase::on_requested_incompatible_qos(eprosima::fastdds::dds::DataReader*,
+                                                       const eprosima::fastdds::dds::RequestedIncompatibleQosStatus& s) {
+  KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "%s: a writer offers incompatible QoS (policy id %u)", topic_.c_str(),
+                        static_cast<unsigned>(s.last_policy_id));
+}
+void ReaderListenerBase::on_sample_lost(eprosima::fastdds::dds::DataReader*,
+                                        const eprosima::fastdds::dds::SampleLostStatus& s) {
+  lost->store(static_cast<std::uint64_t>(s.total_count));
+}
+void ReaderListenerBase::on_requested_deadline_missed(eprosima::fastdds::dds::DataReader*,
+                                                      const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& s) {
+  KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "%s: deadline missed (%d in total)", topic_.c_str(), s.total_count);
+}
+}  // namespace detail
+
+}  // namespace kart::dds

@@ -1,0 +1,62 @@
+#pragma once
+// The kart's topics: DDS names (ROS 2 convention `rt/<name>`), registered type names (`pkg::msg::dds_::Type_`)
+// and the QoS profile each side uses. The large topics use bounded, wire-identical twins of the ROS types.
+#include "ackermann_msgs/msg/AckermannDriveStampedPubSubTypes.h"
+#include "geometry_msgs/msg/PointStampedPubSubTypes.h"
+#include "kart_bounded/msg/OccupancyGridPubSubTypes.h"
+#include "kart_bounded/msg/PointCloud2PubSubTypes.h"
+#include "kart_msgs/msg/RearmRequestPubSubTypes.h"
+#include "kart_msgs/msg/VehicleStatePubSubTypes.h"
+#include "nav_msgs/msg/OccupancyGridPubSubTypes.h"
+#include "nav_msgs/msg/PathPubSubTypes.h"
+#include "participant.hpp"
+#include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
+
+namespace kart::dds {
+
+namespace topic {
+inline constexpr const char* kPoints = "rt/kart/lidar/points";
+inline constexpr const char* kPointsNonGround = "rt/kart/perception/nonground";
+inline constexpr const char* kCostmap = "rt/kart/perception/costmap";
+inline constexpr const char* kPath = "rt/kart/planning/path";
+inline constexpr const char* kGoal = "rt/kart/planning/goal";
+inline constexpr const char* kCmd = "rt/kart/cmd";
+inline constexpr const char* kVehicleState = "rt/kart/vehicle/state";
+inline constexpr const char* kRearm = "rt/kart/driver/rearm";
+}  // namespace topic
+
+namespace type_name {
+inline constexpr const char* kPointCloud2 = "sensor_msgs::msg::dds_::PointCloud2_";
+inline constexpr const char* kOccupancyGrid = "nav_msgs::msg::dds_::OccupancyGrid_";
+inline constexpr const char* kPath = "nav_msgs::msg::dds_::Path_";
+inline constexpr const char* kPointStamped = "geometry_msgs::msg::dds_::PointStamped_";
+inline constexpr const char* kAckermannDriveStamped = "ackermann_msgs::msg::dds_::AckermannDriveStamped_";
+inline constexpr const char* kVehicleState = "kart_msgs::msg::dds_::VehicleState_";
+inline constexpr const char* kRearmRequest = "kart_msgs::msg::dds_::RearmRequest_";
+}  // namespace type_name
+
+namespace profile {
+inline constexpr const char* kLargeWriter = "large_sensor_writer";
+inline constexpr const char* kLargeReader = "large_sensor_reader";
+inline constexpr const char* kSensorWriter = "sensor_writer";
+inline constexpr const char* kSensorReader = "sensor_reader";
+inline constexpr const char* kCommandWriter = "command_writer";
+inline constexpr const char* kCommandReader = "command_reader";
+inline constexpr const char* kStateWriter = "state_writer";
+inline constexpr const char* kStateReader = "state_reader";
+}  // namespace profile
+
+// Bounded twins (what the kart's own participants use for the large topics).
+using CloudTraits = TypeTraits<kart_bounded::msg::PointCloud2, kart_bounded::msg::PointCloud2PubSubType>;
+using GridTraits = TypeTraits<kart_bounded::msg::OccupancyGrid, kart_bounded::msg::OccupancyGridPubSubType>;
+// The ROS-shaped unbounded types (what a ROS 2 tool uses).
+using RosCloudTraits = TypeTraits<sensor_msgs::msg::PointCloud2, sensor_msgs::msg::PointCloud2PubSubType>;
+using RosGridTraits = TypeTraits<nav_msgs::msg::OccupancyGrid, nav_msgs::msg::OccupancyGridPubSubType>;
+using PathTraits = TypeTraits<nav_msgs::msg::Path, nav_msgs::msg::PathPubSubType>;
+using GoalTraits = TypeTraits<geometry_msgs::msg::PointStamped, geometry_msgs::msg::PointStampedPubSubType>;
+using CmdTraits =
+    TypeTraits<ackermann_msgs::msg::AckermannDriveStamped, ackermann_msgs::msg::AckermannDriveStampedPubSubType>;
+using StateTraits = TypeTraits<kart_msgs::msg::VehicleState, kart_msgs::msg::VehicleStatePubSubType>;
+using RearmTraits = TypeTraits<kart_msgs::msg::RearmRequest, kart_msgs::msg::RearmRequestPubSubType>;
+
+}  // namespace kart::dds

@@ -1,0 +1,330 @@
+// `kart topic pub|echo`: publish deterministic test samples on a kart topic, or print what arrives, one JSON line
+// per sample with a content digest. For checking a DDS setup by hand (two machines, a container, a ROS 2 laptop)
+// and for the integration tests, which compare the digests of what was sent and what arrived.
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <string>
+#include <string_view>
+
+#include "command.hpp"
+#include "framework/convert.hpp"
+#include "framework/shutdown.hpp"
+#include "framework/topics.hpp"
+#include "kart/common/clock.hpp"
+
+namespace kart::dds {
+namespace {
+
+// FNV-1a over bytes: stable across processes and machines, good enough to detect any change in content.
+struct Digest {
+  std::uint64_t h = 1469598103934665603ull;
+  void bytes(const void* p, std::size_t n) {
+    const auto* b = static_cast<const std::uint8_t*>(p);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  }
+  template <typename T>
+  void pod(T v) { bytes(&v, sizeof v); }
+  template <typename S>  // std::string or Fast DDS's fixed_string (bounded IDL strings)
+  void str(const S& s) {
+    const std::string_view v(s.c_str(), s.size());
+    pod<std::uint64_t>(v.size());
+    bytes(v.data(), v.size());
+  }
+  std::string hex() const {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+    return buf;
+  }
+};
+
+template <typename H>
+void header(Digest& d, const H& h) {
+  d.pod(h.stamp().sec());
+  d.pod(h.stamp().nanosec());
+  d.str(h.frame_id());
+}
+
+template <typename C>
+std::size_t digest_cloud(Digest& d, const C& m) {
+  header(d, m.header());
+  d.pod(m.height()); d.pod(m.width());
+  for (const auto& f : m.fields()) { d.str(f.name()); d.pod(f.offset()); d.pod(f.datatype()); d.pod(f.count()); }
+  d.pod(m.is_bigendian()); d.pod(m.point_step()); d.pod(m.row_step()); d.pod(m.is_dense());
+  d.bytes(m.data().data(), m.data().size());
+  return m.data().size();
+}
+
+template <typename G>
+std::size_t digest_grid(Digest& d, const G& m) {
+  header(d, m.header());
+  const auto& i = m.info();
+  d.pod(i.map_load_time().sec()); d.pod(i.map_load_time().nanosec());
+  d.pod(i.resolution()); d.pod(i.width()); d.pod(i.height());
+  d.pod(i.origin().position().x()); d.pod(i.origin().position().y()); d.pod(i.origin().position().z());
+  d.pod(i.origin().orientation().x()); d.pod(i.origin().orientation().y());
+  d.pod(i.origin().orientation().z()); d.pod(i.origin().orientation().w());
+  d.bytes(m.data().data(), m.data().size());
+  return m.data().size();
+}
+
+std::size_t digest_of(Digest& d, const nav_msgs::msg::Path& m) {
+  header(d, m.header());
+  for (const auto& p : m.poses()) {
+    header(d, p.header());
+    d.pod(p.pose().position().x()); d.pod(p.pose().position().y()); d.pod(p.pose().position().z());
+    d.pod(p.pose().orientation().x()); d.pod(p.pose().orientation().y());
+    d.pod(p.pose().orientation().z()); d.pod(p.pose().orientation().w());
+  }
+  return m.poses().size();
+}
+std::size_t digest_of(Digest& d, const geometry_msgs::msg::PointStamped& m) {
+  header(d, m.header());
+  d.pod(m.point().x()); d.pod(m.point().y()); d.pod(m.point().z());
+  return 1;
+}
+std::size_t digest_of(Digest& d, const ackermann_msgs::msg::AckermannDriveStamped& m) {
+  header(d, m.header());
+  d.pod(m.drive().steering_angle()); d.pod(m.drive().steering_angle_velocity()); d.pod(m.drive().speed());
+  d.pod(m.drive().acceleration()); d.pod(m.drive().jerk());
+  return 1;
+}
+std::size_t digest_of(Digest& d, const kart_msgs::msg::VehicleState& m) {
+  header(d, m.header());
+  d.pod(m.speed_mps()); d.pod(m.steering_angle_rad()); d.pod(m.commanded_speed_mps());
+  d.pod(m.commanded_steering_rad()); d.pod(m.mode()); d.pod(m.stop_state()); d.str(m.stop_cause());
+  d.pod(m.trip_count()); d.pod(m.commands_received()); d.pod(m.commands_rejected()); d.pod(m.frames_sent());
+  d.pod(m.feedback_received()); d.pod(m.source_seq());
+  return 1;
+}
+std::size_t digest_of(Digest& d, const kart_msgs::msg::RearmRequest& m) {
+  header(d, m.header());
+  d.pod(m.trip_count()); d.str(m.requested_by());
+  return 1;
+}
+std::size_t digest_of(Digest& d, const kart_bounded::msg::PointCloud2& m) { return digest_cloud(d, m); }
+std::size_t digest_of(Digest& d, const sensor_msgs::msg::PointCloud2& m) { return digest_cloud(d, m); }
+std::size_t digest_of(Digest& d, const kart_bounded::msg::OccupancyGrid& m) { return digest_grid(d, m); }
+std::size_t digest_of(Digest& d, const nav_msgs::msg::OccupancyGrid& m) { return digest_grid(d, m); }
+
+// Deterministic test content for sample `i`; `size` is points (cloud), cells (grid) or poses (path).
+std::uint32_t mix(std::uint64_t i, std::uint64_t k) {
+  std::uint64_t x = (i + 1) * 0x9E3779B97F4A7C15ull ^ (k + 0x632BE59BD9B4E019ull);
+  x ^= x >> 31; x *= 0xBF58476D1CE4E5B9ull; x ^= x >> 27;
+  return static_cast<std::uint32_t>(x);
+}
+std::int64_t test_stamp(int i) { return 1'700'000'000'000'000'000LL + static_cast<std::int64_t>(i) * 100'000'000LL; }
+
+void fill(kart_bounded::msg::PointCloud2& m, int i, std::size_t size) {
+  PointCloud c;
+  c.stamp_ns = test_stamp(i);
+  c.points.resize(size);
+  for (std::size_t k = 0; k < size; ++k) {
+    auto& p = c.points[k];
+    p.x = static_cast<float>(mix(i, k) % 20000) * 0.005f - 50.f;
+    p.y = static_cast<float>(mix(i, k + 1) % 20000) * 0.005f - 50.f;
+    p.z = static_cast<float>(mix(i, k + 2) % 2000) * 0.001f - 1.f;
+    p.intensity = static_cast<float>(mix(i, k + 3) % 256);
+    p.ring = static_cast<std::uint16_t>(k % 16);
+    p.time = -0.1f + static_cast<float>(k) * 0.1f / static_cast<float>(size);
+  }
+  to_msg(c, m);
+}
+void fill(kart_bounded::msg::OccupancyGrid& m, int i, std::size_t size) {
+  CostGrid g;
+  g.rows = g.cols = 1;
+  while (static_cast<std::size_t>(g.rows) * g.rows < size) ++g.rows;
+  g.cols = g.rows;
+  g.resolution_m = 0.1;
+  g.origin_x_m = -g.rows * 0.05;
+  g.origin_y_m = g.cols * 0.05;
+  g.stamp_ns = test_stamp(i);
+  g.cost.resize(static_cast<std::size_t>(g.rows) * g.cols);
+  for (std::size_t k = 0; k < g.cost.size(); ++k) g.cost[k] = static_cast<std::int8_t>(mix(i, k) % 102) - 1;
+  to_msg(g, m);
+}
+void fill(nav_msgs::msg::Path& m, int i, std::size_t size) {
+  m.header().stamp(to_time(test_stamp(i)));
+  m.header().frame_id("base");
+  m.poses().resize(size);
+  for (std::size_t k = 0; k < size; ++k) {
+    m.poses()[k].header() = m.header();
+    m.poses()[k].pose().position().x(0.1 * static_cast<double>(k));
+    m.poses()[k].pose().position().y(1e-3 * static_cast<double>(mix(i, k) % 1000));
+    m.poses()[k].pose().orientation().w(1.0);
+  }
+}
+void fill(geometry_msgs::msg::PointStamped& m, int i, std::size_t) {
+  m.header().stamp(to_time(test_stamp(i)));
+  m.header().frame_id("base");
+  m.point().x(5.0 + i);
+  m.point().y(-0.25 * i);
+}
+void fill(ackermann_msgs::msg::AckermannDriveStamped& m, int i, std::size_t) {
+  m.header().stamp(to_time(test_stamp(i)));
+  m.header().frame_id("base");
+  m.drive().steering_angle(0.01f * static_cast<float>(i));
+  m.drive().speed(6.85f);
+  m.drive().acceleration(-0.5f);
+}
+void fill(kart_msgs::msg::VehicleState& m, int i, std::size_t) {
+  m.header().stamp(to_time(test_stamp(i)));
+  m.header().frame_id("base");
+  m.speed_mps(3.0f + static_cast<float>(i));
+  m.stop_state(static_cast<std::uint8_t>(i % 3));
+  m.stop_cause(i % 2 ? "no command within 0.150 s" : "");
+  m.trip_count(static_cast<std::uint32_t>(i));
+  m.source_seq(static_cast<std::uint32_t>(1000 + i));
+}
+void fill(kart_msgs::msg::RearmRequest& m, int i, std::size_t) {
+  m.header().stamp(to_time(test_stamp(i)));
+  m.trip_count(static_cast<std::uint32_t>(i));
+  m.requested_by("kart topic pub");
+}
+
+struct Options {
+  std::string topic;
+  int count = 5;
+  std::size_t size = 1000;
+  double rate_hz = 10.0;
+  int wait_readers = 1;
+  bool go_on_stdin = false;
+  bool ros_types = false;
+  double timeout_s = 30.0;
+  DdsOptions dds;
+};
+
+void print_line(const char* event, const std::string& topic, int index, std::int64_t stamp_ns, std::size_t size,
+                const std::string& digest) {
+  std::printf("{\"event\":\"%s\",\"topic\":\"%s\",\"index\":%d,\"stamp_ns\":%lld,\"size\":%zu,\"digest\":\"%s\"}\n",
+              event, topic.c_str(), index, static_cast<long long>(stamp_ns), size, digest.c_str());
+  std::fflush(stdout);
+}
+
+template <typename Traits>
+int publish(Participant& p, const Options& o, const char* type, const char* profile) {
+  auto writer = p.make_writer<Traits>(o.topic, type, profile);
+  if (o.wait_readers > 0 && !writer.wait_for_matched(o.wait_readers, std::chrono::milliseconds(
+                                                                          static_cast<int>(o.timeout_s * 1000)))) {
+    std::fprintf(stderr, "kart topic pub: no reader matched %s within %.1f s\n", o.topic.c_str(), o.timeout_s);
+    return 3;
+  }
+  std::printf("{\"event\":\"matched\",\"topic\":\"%s\",\"readers\":%d}\n", o.topic.c_str(), writer.matched());
+  std::fflush(stdout);
+  if (o.go_on_stdin) {
+    std::string line;
+    if (!std::getline(std::cin, line)) return 3;
+  }
+  typename Traits::Type msg;
+  const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / o.rate_hz));
+  auto next = std::chrono::steady_clock::now();
+  for (int i = 0; i < o.count && !Shutdown::requested(); ++i) {
+    fill(msg, i, o.size);
+    Digest d;
+    const std::size_t n = digest_of(d, msg);
+    if (!writer.write(msg)) {
+      std::fprintf(stderr, "kart topic pub: write %d failed\n", i);
+      return 1;
+    }
+    print_line("sent", o.topic, i, from_time(msg.header().stamp()), n, d.hex());
+    next += period;
+    Shutdown::wait_for(next - std::chrono::steady_clock::now());
+  }
+  return 0;
+}
+
+template <typename Traits>
+int echo(Participant& p, const Options& o, const char* type, const char* profile) {
+  std::atomic<int> received{0};
+  auto reader = p.make_reader<Traits>(o.topic, type, profile,
+                                      [&](const typename Traits::Type& m, const eprosima::fastdds::dds::SampleInfo&) {
+                                        Digest d;
+                                        const std::size_t n = digest_of(d, m);
+                                        const int i = received.fetch_add(1);
+                                        if (i < o.count || o.count <= 0)
+                                          print_line("received", o.topic, i, from_time(m.header().stamp()), n, d.hex());
+                                        if (o.count > 0 && i + 1 >= o.count) Shutdown::request();
+                                      });
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<int>(o.timeout_s * 1000));
+  bool announced = false;
+  while (!Shutdown::requested() && std::chrono::steady_clock::now() < deadline) {
+    if (!announced && reader.matched() > 0) {
+      std::printf("{\"event\":\"matched\",\"topic\":\"%s\",\"writers\":%d}\n", o.topic.c_str(), reader.matched());
+      std::fflush(stdout);
+      announced = true;
+    }
+    Shutdown::wait_for(std::chrono::milliseconds(announced ? 100 : 5));
+  }
+  if (o.count > 0 && received.load() < o.count) {
+    std::fprintf(stderr, "kart topic echo: %d of %d samples on %s within %.1f s\n", received.load(), o.count,
+                 o.topic.c_str(), o.timeout_s);
+    return 3;
+  }
+  return 0;
+}
+
+template <bool Pub>
+int run(const Options& o) {
+  Shutdown::install();
+  Participant p(o.dds, Pub ? "kart_topic_pub" : "kart_topic_echo");
+  auto go = [&](auto traits, const char* type, const char* wprofile, const char* rprofile) {
+    using T = decltype(traits);
+    return Pub ? publish<T>(p, o, type, wprofile) : echo<T>(p, o, type, rprofile);
+  };
+  const std::string& t = o.topic;
+  if (t == topic::kPoints || t == topic::kPointsNonGround) {
+    if (o.ros_types && !Pub) return echo<RosCloudTraits>(p, o, type_name::kPointCloud2, profile::kSensorReader);
+    return go(CloudTraits{}, type_name::kPointCloud2, profile::kLargeWriter, profile::kLargeReader);
+  }
+  if (t == topic::kCostmap) {
+    if (o.ros_types && !Pub) return echo<RosGridTraits>(p, o, type_name::kOccupancyGrid, profile::kSensorReader);
+    return go(GridTraits{}, type_name::kOccupancyGrid, profile::kLargeWriter, profile::kLargeReader);
+  }
+  if (t == topic::kPath) return go(PathTraits{}, type_name::kPath, profile::kStateWriter, profile::kStateReader);
+  if (t == topic::kGoal) return go(GoalTraits{}, type_name::kPointStamped, profile::kStateWriter, profile::kStateReader);
+  if (t == topic::kCmd)
+    return go(CmdTraits{}, type_name::kAckermannDriveStamped, profile::kCommandWriter, profile::kCommandReader);
+  if (t == topic::kVehicleState)
+    return go(StateTraits{}, type_name::kVehicleState, profile::kStateWriter, profile::kStateReader);
+  if (t == topic::kRearm)
+    return go(RearmTraits{}, type_name::kRearmRequest, profile::kCommandWriter, profile::kCommandReader);
+  throw cli::UsageError("unknown topic '" + t + "' (kart topic list shows the topics)");
+}
+
+const std::map<std::string, std::string> kTopics = {
+    {topic::kPoints, type_name::kPointCloud2},       {topic::kPointsNonGround, type_name::kPointCloud2},
+    {topic::kCostmap, type_name::kOccupancyGrid},    {topic::kPath, type_name::kPath},
+    {topic::kGoal, type_name::kPointStamped},        {topic::kCmd, type_name::kAckermannDriveStamped},
+    {topic::kVehicleState, type_name::kVehicleState}, {topic::kRearm, type_name::kRearmRequest},
+};
+
+}  // namespace
+}  // namespace kart::dds
+
+KART_REGISTER_COMMAND(kart::cli::CommandSpec{
+    "topic", "publish test samples on a kart topic, print what arrives, or list the topics",
+    [](CLI::App& sub) -> kart::cli::Runner {
+      auto o = std::make_shared<kart::dds::Options>();
+      sub.require_subcommand(1);
+      auto* pub = sub.add_subcommand("pub", "publish deterministic test samples and print their digests");
+      auto* echo = sub.add_subcommand("echo", "print one JSON line (stamp, size, digest) per sample received");
+      auto* list = sub.add_subcommand("list", "list the kart's topics and their DDS type names");
+      for (auto* s : {pub, echo}) {
+        s->add_option("topic", o->topic, "DDS topic name, e.g. rt/kart/cmd")->required();
+        s->add_option("--count", o->count, "samples to send / to wait for (0: until stopped)")->capture_default_str();
+        s->add_option("--timeout-s", o->timeout_s, "give up after this long")->capture_default_str();
+        kart::dds::add_dds_options(*s, o->dds);
+      }
+      pub->add_option("--size", o->size, "points (cloud), cells (grid) or poses (path) per sample")->capture_default_str();
+      pub->add_option("--rate-hz", o->rate_hz, "publishing rate")->capture_default_str()->check(CLI::Range(0.1, 10000.0));
+      pub->add_option("--wait-readers", o->wait_readers, "wait for this many readers first")->capture_default_str();
+      pub->add_flag("--go-on-stdin", o->go_on_stdin, "after the readers matched, wait for a line on stdin");
+      echo->add_flag("--ros-types", o->ros_types, "read with the unbounded ROS-shaped types, as a ROS 2 tool would");
+      return [o, pub, list]() -> int {
+        if (list->parsed()) {
+          for (const auto& [t, type] : kart::dds::kTopics) std::printf("%-32s %s\n", t.c_str(), type.c_str());
+          return 0;
+        }
+        return pub->parsed() ? kart::dds::run<true>(*o) : kart::dds::run<false>(*o);
+      };
+    }});

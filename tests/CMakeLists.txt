@@ -1,0 +1,18 @@
+# Support code for tests that run programs as processes (integration and system tests).
+add_library(kart_test_support STATIC support/process.cpp)
+target_include_directories(kart_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(kart_test_support PRIVATE KART_DATA_DIR_DEFAULT="${KART_DATA_DIR}")
+target_link_libraries(kart_test_support PUBLIC Threads::Threads)
+
+foreach(module IN LISTS KART_ENABLED_MODULES)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${module}/CMakeLists.txt)
+    add_subdirectory(unit/${module})
+  endif()
+endforeach()
+if(NOT KART_ONLY_MODULES)
+  foreach(dir integration system)
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+      add_subdirectory(${dir})
+    endif()
+  endforeach()
+endif()
