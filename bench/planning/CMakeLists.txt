@@ -1,0 +1,1 @@
+kart_add_benchmark(NAME bench_planning SOURCES bench_planner.cpp LIBS kart_planning)

@@ -1,0 +1,37 @@
+# The planning/control participant (kart planner) and `kart plan`. Units in the key names; see
+# include/kart/planning/planner_params.hpp for the reason behind each default.
+planner:
+  start_cell: grid_centre        # grid_centre (the paper: the LiDAR at the grid centre) or base_origin
+  max_grid_age_s: 0.25           # never command from a grid older than this (2.5 LiDAR periods)
+  max_state_age_s: 0.25
+  max_clock_skew_s: 0.05         # stamps this far in the future are still accepted
+  expansion:
+    check_width_cells: 15        # 1.5 m window at 0.1 m cells: half = 7 cells sideways per row
+    max_expansions: 140          # 14 m ahead at 0.1 m cells (the grid sees 15 m ahead of the LiDAR)
+    tie_rule: lower_neighbourhood  # lower_neighbourhood | previous_step | start_column
+    unknown_cost: 100            # cost of unknown (-1) cells: as bad as an obstacle
+  pure_pursuit:
+    lookahead: speed_scheduled   # goal (the paper: pursue the goal point) | speed_scheduled
+    lookahead_gain_s: 0.6
+    min_lookahead_m: 2.5
+    max_lookahead_m: 9.0
+  speed:
+    mode: fast                   # paper (constant speed) | fast (curvature, cost, accel limits)
+    constant_speed_mps: 6.85     # the paper's average speed
+    max_speed_mps: 12.0
+    lat_accel_margin: 0.7        # fraction of vehicle.max_lat_accel_mps2 used in turns
+    min_turn_speed_mps: 2.0
+    curvature_window_m: 2.0      # half-width of the local fit that gives the path's curvature
+    free_cost: 30
+    slow_cost: 80
+    slow_cost_speed_factor: 0.4
+    decel_mps2: 4.0              # planning and controlled-stop braking (vehicle limit 6.0)
+    control_period_s: 0.1
+    brake_for_horizon: true      # always able to stop before the end of the seen path
+  safety:
+    blocked_cost_threshold: 80
+    stop_margin_m: 0.5
+    resume_margin_m: 1.0
+    resume_clear_frames: 3       # 0.3 s of clear grids at 10 Hz before driving again
+    max_unknown_fraction: 0.5
+    forward_region_half_width_m: 3.0

@@ -1,0 +1,325 @@
+#include "kart/planning/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <limits>
+
+namespace kart::planning {
+
+const char* to_string(StopReason reason) {
+  switch (reason) {
+    case StopReason::none: return "none";
+    case StopReason::startup: return "startup";
+    case StopReason::resuming: return "resuming";
+    case StopReason::dead_end: return "dead_end";
+    case StopReason::grid_empty: return "grid_empty";
+    case StopReason::grid_degraded: return "grid_degraded";
+    case StopReason::grid_unknown: return "grid_unknown";
+    case StopReason::grid_malformed: return "grid_malformed";
+    case StopReason::grid_stale: return "grid_stale";
+    case StopReason::state_invalid: return "state_invalid";
+    case StopReason::state_stale: return "state_stale";
+  }
+  return "?";
+}
+
+namespace {
+constexpr const char* kLog = "planning";
+constexpr double kNsPerS = 1e9;
+}  // namespace
+
+Planner::Planner(PlannerParams params, VehicleParams vehicle)
+    : params_(std::move(params)),
+      vehicle_(std::move(vehicle)),
+      speed_(params_.speed, vehicle_, static_cast<std::size_t>(params_.expansion.max_expansions) + 1) {
+  vehicle_.validate();
+  params_.validate(vehicle_);
+  const std::size_t n = static_cast<std::size_t>(params_.expansion.max_expansions) + 1;
+  path_.reserve(params_.expansion.max_expansions);
+  path_costs_.reserve(n);
+  out_.path_cells.reserve(n);
+  out_.path_base.reserve(n);
+  out_.path_arc_m.reserve(n);
+  reset();
+}
+
+void Planner::reset() {
+  stopped_ = true;
+  last_stop_ = StopReason::startup;
+  clear_frames_ = 0;
+  last_steering_rad_ = 0.0;
+}
+
+void Planner::set_detail(const char* fmt, ...) {
+  std::va_list args;
+  va_start(args, fmt);
+  std::vsnprintf(out_.stop_detail.data(), out_.stop_detail.size(), fmt, args);
+  va_end(args);
+}
+
+void Planner::stop_output(StopReason reason, double measured_speed_mps) {
+  out_.stop = true;
+  out_.stop_reason = reason;
+  out_.stop_reason_text = to_string(reason);
+  out_.speed_mps = 0.0;
+  // A controlled stop at the planning deceleration (<= the vehicle's max_decel); a kart already standing
+  // still is not asked to brake; an unknown speed gets the full planning deceleration.
+  const double decel = params_.speed.decel_mps2;
+  out_.accel_mps2 = (std::isfinite(measured_speed_mps) && measured_speed_mps <= 0.0) ? 0.0 : -decel;
+  ++out_.diag.stop_frames;
+  stopped_ = true;
+  if (reason != StopReason::resuming && reason != StopReason::startup) last_stop_ = reason;
+}
+
+bool Planner::validate_input(const CostGrid& grid, const VehicleStateInput& state, std::int64_t now_ns) {
+  const std::uint64_t expected =
+      (grid.rows > 0 && grid.cols > 0) ? std::uint64_t(grid.rows) * std::uint64_t(grid.cols) : 0;
+  if (expected == 0 || expected != grid.cost.size()) {
+    set_detail("grid %d x %d (rows x cols) does not match its %zu cells", grid.rows, grid.cols, grid.cost.size());
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "rejected grid seq %u: %s", grid.seq, out_.stop_detail.data());
+    stop_output(StopReason::grid_malformed, state.speed_mps);
+    return false;
+  }
+  if (!std::isfinite(grid.resolution_m) || grid.resolution_m <= 0.0 || !std::isfinite(grid.origin_x_m) ||
+      !std::isfinite(grid.origin_y_m)) {
+    set_detail("grid resolution %g m / origin (%g, %g) m not finite and positive", grid.resolution_m,
+               grid.origin_x_m, grid.origin_y_m);
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "rejected grid seq %u: %s", grid.seq, out_.stop_detail.data());
+    stop_output(StopReason::grid_malformed, state.speed_mps);
+    return false;
+  }
+  const double grid_age_s = double(now_ns - grid.stamp_ns) / kNsPerS;
+  out_.diag.grid_age_s = grid_age_s;
+  if (grid.stamp_ns <= 0 || grid_age_s > params_.max_grid_age_s || grid_age_s < -params_.max_clock_skew_s) {
+    set_detail("grid stamp %lld ns is %.3f s old (accepted: -%.3f .. %.3f s)", static_cast<long long>(grid.stamp_ns),
+               grid_age_s, params_.max_clock_skew_s, params_.max_grid_age_s);
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "rejected grid seq %u: %s", grid.seq, out_.stop_detail.data());
+    stop_output(StopReason::grid_stale, state.speed_mps);
+    return false;
+  }
+  if (!std::isfinite(state.speed_mps) || !std::isfinite(state.steering_rad)) {
+    set_detail("vehicle state speed %g m/s, steering %g rad not finite", state.speed_mps, state.steering_rad);
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "rejected frame: %s", out_.stop_detail.data());
+    stop_output(StopReason::state_invalid, std::numeric_limits<double>::quiet_NaN());
+    return false;
+  }
+  const double state_age_s = double(now_ns - state.stamp_ns) / kNsPerS;
+  if (state.stamp_ns <= 0 || state_age_s > params_.max_state_age_s || state_age_s < -params_.max_clock_skew_s) {
+    set_detail("vehicle state is %.3f s old (accepted: -%.3f .. %.3f s)", state_age_s, params_.max_clock_skew_s,
+               params_.max_state_age_s);
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "rejected frame: %s", out_.stop_detail.data());
+    stop_output(StopReason::state_stale, state.speed_mps);
+    return false;
+  }
+  return true;
+}
+
+void Planner::scan_forward_region(const CostGrid& grid, Cell start) {
+  const int r0 = start.row + 1;
+  const int r1 = std::min(grid.rows - 1, start.row + params_.expansion.max_expansions);
+  const int half = static_cast<int>(std::lround(params_.safety.forward_region_half_width_m / grid.resolution_m));
+  const int c0 = std::max(0, start.col - half);
+  const int c1 = std::min(grid.cols - 1, start.col + half);
+  long total = 0, unknown = 0, bad = 0;
+  for (int r = r0; r <= r1; ++r) {
+    const std::int8_t* row = grid.cost.data() + std::size_t(r) * grid.cols;
+    for (int c = c0; c <= c1; ++c) {
+      const std::int8_t v = row[c];
+      unknown += (v < 0 || v > 100);
+      bad += (v < -1 || v > 100);
+    }
+    total += c1 - c0 + 1;
+  }
+  out_.diag.unknown_fraction = total > 0 ? double(unknown) / double(total) : 1.0;
+  out_.diag.out_of_range_cells = static_cast<int>(bad);
+}
+
+void Planner::fill_path(const CostGrid& grid) {
+  double arc = 0.0;
+  for (std::size_t i = 0; i < path_.cells.size(); ++i) {
+    const Cell& c = path_.cells[i];
+    const control::PathPoint p{grid.cell_x_m(c.row), grid.cell_y_m(c.col)};
+    if (i == 0) {
+      arc = std::hypot(p.x_m, p.y_m);
+    } else {
+      const control::PathPoint& q = out_.path_base.back();
+      arc += std::hypot(p.x_m - q.x_m, p.y_m - q.y_m);
+    }
+    out_.path_cells.push_back(c);
+    out_.path_base.push_back(p);
+    out_.path_arc_m.push_back(arc);
+    path_costs_.push_back(path_.costs[i]);
+  }
+  out_.goal_cell = path_.goal;
+  out_.goal_base = control::PathPoint{path_.goal_x_m, path_.goal_y_m};
+  out_.has_path = !path_.cells.empty();
+}
+
+const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& state, std::int64_t now_ns) {
+  PlanDiagnostics& d = out_.diag;
+  ++d.frames;
+  d.expansions = 0;
+  d.reached_grid_edge = false;
+  d.ties_equal_deviation = 0;
+  d.unknown_fraction = 0.0;
+  d.out_of_range_cells = 0;
+  d.blocked_index = -1;
+  d.blocked_arc_m = 0.0;
+  d.stopping_distance_m = 0.0;
+  d.grid_age_s = 0.0;
+  d.lookahead_m = 0.0;
+  d.target_index = -1;
+  d.curvature_1pm = 0.0;
+  d.steering_saturated = false;
+  d.max_abs_path_curvature_1pm = 0.0;
+  out_.stop_detail[0] = '\0';
+  out_.grid_stamp_ns = grid.stamp_ns;
+  out_.grid_seq = grid.seq;
+  out_.has_path = false;
+  out_.path_cells.clear();
+  out_.path_base.clear();
+  out_.path_arc_m.clear();
+  path_costs_.clear();
+  // Nothing below is derived from a rejected frame: the steering is held, the speed goes to zero.
+  out_.steering_rad = last_steering_rad_;
+
+  if (!validate_input(grid, state, now_ns)) {
+    ++d.rejected_frames;
+    clear_frames_ = 0;
+    d.clear_frames = 0;
+    return out_;
+  }
+  const double v_meas = std::max(0.0, state.speed_mps);
+
+  Cell start = params_.start_cell == StartCell::grid_centre ? Cell{grid.rows / 2, grid.cols / 2}
+                                                            : Cell{grid.row_of(0.0), grid.col_of(0.0)};
+  if (!grid.inside(start.row, start.col)) {
+    set_detail("start cell (%d, %d) outside the %d x %d grid", start.row, start.col, grid.rows, grid.cols);
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "rejected grid seq %u: %s", grid.seq, out_.stop_detail.data());
+    ++d.rejected_frames;
+    clear_frames_ = 0;
+    d.clear_frames = 0;
+    stop_output(StopReason::grid_malformed, v_meas);
+    return out_;
+  }
+
+  scan_forward_region(grid, start);
+  if (d.out_of_range_cells > 0) {
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "grid seq %u: %d cells outside -1..100 ahead, treated as unknown",
+                          grid.seq, d.out_of_range_cells);
+  }
+  // The path is planned on every well-formed grid (viewers see it); a command only comes from a clear one.
+  expansion_plan(grid, start, +1, params_.expansion, path_);
+  d.expansions = path_.steps;
+  d.reached_grid_edge = path_.reached_grid_edge;
+  d.ties_equal_deviation = path_.ties_equal_deviation;
+  fill_path(grid);
+
+  // Quality of the grid.
+  StopReason quality_stop = StopReason::none;
+  if (grid.quality == GridQuality::empty) {
+    quality_stop = StopReason::grid_empty;
+    set_detail("grid seq %u has quality 'empty'", grid.seq);
+  } else if (grid.quality == GridQuality::degraded) {
+    quality_stop = StopReason::grid_degraded;
+    set_detail("grid seq %u has quality 'degraded'", grid.seq);
+  } else if (grid.quality != GridQuality::ok) {
+    quality_stop = StopReason::grid_malformed;
+    set_detail("grid seq %u has an unknown quality value %d", grid.seq, static_cast<int>(grid.quality));
+  } else if (d.unknown_fraction > params_.safety.max_unknown_fraction) {
+    quality_stop = StopReason::grid_unknown;
+    set_detail("%.0f %% of the forward region unknown (limit %.0f %%)", 100.0 * d.unknown_fraction,
+               100.0 * params_.safety.max_unknown_fraction);
+  }
+
+  // Dead end: the first blocked cell on the path against the stopping distance.
+  const double decel = params_.speed.decel_mps2;
+  const double front_m = vehicle_.length_m - vehicle_.rear_overhang_m;
+  d.stopping_distance_m = v_meas * v_meas / (2.0 * decel) + front_m + params_.safety.stop_margin_m;
+  std::size_t usable = out_.path_base.size();
+  for (std::size_t i = 0; i < path_costs_.size(); ++i) {
+    if (path_costs_[i] >= params_.safety.blocked_cost_threshold) {
+      d.blocked_index = static_cast<int>(i);
+      d.blocked_arc_m = out_.path_arc_m[i];
+      usable = i;
+      break;
+    }
+  }
+  const bool blocked = d.blocked_index >= 0;
+  const bool dead_end = blocked && d.blocked_arc_m <= d.stopping_distance_m;
+  const bool clear = quality_stop == StopReason::none &&
+                     (!blocked || d.blocked_arc_m > d.stopping_distance_m + params_.safety.resume_margin_m);
+
+  // Steering: pure pursuit on the path up to the first blocked cell (never towards a goal beyond a wall).
+  double steering = last_steering_rad_;
+  if (usable > 0 && quality_stop == StopReason::none) {
+    const control::PursuitCommand pc =
+        control::pure_pursuit(std::span<const control::PathPoint>(out_.path_base.data(), usable), v_meas,
+                              params_.pure_pursuit, vehicle_.wheelbase_m, vehicle_.max_steering_rad);
+    steering = pc.steering_rad;
+    d.lookahead_m = pc.lookahead_m;
+    d.target_index = pc.target_index;
+    d.curvature_1pm = pc.curvature_1pm;
+    d.steering_saturated = pc.saturated;
+  }
+
+  if (quality_stop != StopReason::none) {
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "stop: %s", out_.stop_detail.data());
+    clear_frames_ = 0;
+    d.clear_frames = 0;
+    stop_output(quality_stop, v_meas);
+    return out_;
+  }
+  out_.steering_rad = steering;
+  last_steering_rad_ = steering;
+  if (dead_end) {
+    set_detail("path blocked (cost >= %d) %.2f m ahead, stopping distance %.2f m",
+               params_.safety.blocked_cost_threshold, d.blocked_arc_m, d.stopping_distance_m);
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "stop: %s", out_.stop_detail.data());
+    clear_frames_ = 0;
+    d.clear_frames = 0;
+    stop_output(StopReason::dead_end, v_meas);
+    return out_;
+  }
+  if (stopped_) {
+    clear_frames_ = clear ? clear_frames_ + 1 : 0;
+    d.clear_frames = clear_frames_;
+    if (clear_frames_ < params_.safety.resume_clear_frames) {
+      const StopReason waiting = last_stop_ == StopReason::startup ? StopReason::startup : StopReason::resuming;
+      if (clear) {
+        set_detail("clear frame %d of %d after '%s'", clear_frames_, params_.safety.resume_clear_frames,
+                   to_string(last_stop_));
+      } else {
+        set_detail("not clear yet after '%s': blocked %.2f m ahead, needs more than %.2f m", to_string(last_stop_),
+                   d.blocked_arc_m, d.stopping_distance_m + params_.safety.resume_margin_m);
+      }
+      stop_output(waiting, v_meas);
+      return out_;
+    }
+    KART_LOG_INFO(kLog, "driving again after '%s' (%d clear frames)", to_string(last_stop_), clear_frames_);
+    stopped_ = false;
+  } else {
+    clear_frames_ = clear ? clear_frames_ + 1 : 0;
+    d.clear_frames = clear_frames_;
+  }
+
+  // Speed from the path up to the first blocked cell (what lies beyond a wall means nothing), with the stop
+  // point the kart's front must stay short of.
+  control::SpeedLimits limits;
+  if (blocked) limits.stop_by_arc_m = d.blocked_arc_m - front_m - params_.safety.stop_margin_m;
+  const control::PathView view{std::span<const control::PathPoint>(out_.path_base.data(), usable),
+                               std::span<const double>(out_.path_arc_m.data(), usable),
+                               std::span<const int>(path_costs_.data(), usable)};
+  const control::SpeedCommand sc = speed_.compute(view, v_meas, limits);
+  d.max_abs_path_curvature_1pm = sc.max_abs_curvature_1pm;
+  out_.stop = false;
+  out_.stop_reason = StopReason::none;
+  out_.stop_reason_text = to_string(StopReason::none);
+  out_.speed_mps = sc.speed_mps;
+  out_.accel_mps2 = sc.accel_mps2;
+  return out_;
+}
+
+}  // namespace kart::planning
