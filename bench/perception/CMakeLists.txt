@@ -1,0 +1,2 @@
+kart_add_benchmark(NAME bench_perception SOURCES bench_perception.cpp
+  LIBS kart_perception kart_perception_synthetic opencv_core)

@@ -1,0 +1,141 @@
+#pragma once
+// Parameters of the perception pipeline (profiles/kart/perception.yaml, top-level `perception:` map).
+// SI units in code; angles are in degrees in the file and converted where they are read.
+#include <cstddef>
+#include <string>
+
+#include "kart/common/config.hpp"
+
+namespace kart::perception {
+
+/// `paper`: the reference pipeline of the paper (PCL RANSAC on the whole cloud, fixed isotropic blur).
+/// `fast`: region-of-interest crop, RANSAC seeded from the previous frame on a subsample with Eigen
+/// classification, and (with blur.auto_tune) a blur tuned to the observed track.
+enum class Mode { paper, fast };
+
+const char* to_string(Mode mode);
+
+struct RoiParams {
+  /// Base-frame height band kept by the crop, m. Ground lies near z = 0 in base; -1.5..2.5 m keeps a few
+  /// degrees of slope over 10 m and tall obstacles while dropping overhead structures and multipath below ground.
+  double z_min_m = -1.5;
+  double z_max_m = 2.5;
+  /// Self-filter box in base (returns from the kart's own body), m. The kart is 1.8 m long with 0.3 m rear
+  /// overhang and 1.2 m wide; the box adds a 0.1 m margin.
+  double self_x_min_m = -0.4;
+  double self_x_max_m = 1.6;
+  double self_y_half_m = 0.7;
+};
+
+struct GroundParams {
+  /// RANSAC iterations of the PCL path (paper mode). PCL also stops early once 99 % confidence is reached.
+  int max_iterations = 100;
+  /// A point within this distance of the plane is ground, m. The VLP-16's range noise (about 2 cm, 1 sigma)
+  /// projects onto the plane normal with sin(elevation) <= 0.26, so ground lies well inside 5 cm.
+  double distance_threshold_m = 0.05;
+  /// Largest angle between the plane's normal and +z_base, rad (file: degrees). A kart drives on slopes of
+  /// a few degrees; 10 deg rejects walls and ramps while keeping any drivable surface.
+  double axis_tolerance_rad = 0.17453292519943295;
+  /// Fewest ground inliers for a plane to count as found. A VLP-16 frame puts several thousand returns on
+  /// the ground within 10 m; fewer than 200 means the ground is not seen (walls only, sensor blocked).
+  int min_inliers = 200;
+  /// Largest distance of the plane from the base origin, m. Base sits on the ground under the rear axle, so the
+  /// true ground passes within a few cm (suspension, bumps); a "plane" 0.3 m off is a table, a kerb or a slice of
+  /// a wall, not the ground.
+  double max_height_error_m = 0.3;
+  // --- fast path ---
+  /// Points drawn (evenly strided) from the ground candidates for the RANSAC hypotheses. 512 points of a
+  /// plane with 80 % inliers estimate the inlier count to about 2 %: plenty to rank hypotheses.
+  int fast_sample_points = 512;
+  /// Random hypotheses on the subsample in addition to the previous frame's plane. With inlier ratio 0.5
+  /// among candidates, 24 triples miss a clean one with probability 0.875^24 = 4 %; the previous plane and
+  /// the refinement make up for it.
+  int fast_iterations = 24;
+  /// Ground candidates: points within this height of the expected plane (previous frame's, else z_base = 0), m.
+  double fast_candidate_band_m = 0.5;
+  /// Least-squares refinements of the best hypothesis over all candidates (inliers re-selected each pass).
+  int fast_refine_passes = 2;
+};
+
+struct GridParams {
+  /// Grid extent forward (rows) and sideways (columns), m, centred on the LiDAR. 20 m covers 10 m of look-ahead
+  /// at 0.1 m: the range where a VLP-16 still puts two beams on a 0.7 m cone.
+  double length_m = 20.0;
+  double width_m = 20.0;
+  /// Cell size, m. 0.1 m resolves a cone (0.2-0.3 m base) and the planner's lateral choices.
+  double resolution_m = 0.1;
+  /// Non-ground points with a height above the plane up to this are obstacles, m (cones 0.3-0.7 m,
+  /// karts, walls). Higher returns (trees, gantries) are ignored. The lower bound is the ground threshold.
+  double max_obstacle_height_m = 1.5;
+};
+
+struct BlurParams {
+  /// Fixed isotropic Gaussian sigma, m: the paper's blur, and the fast path's blur when auto_tune is off.
+  /// 1.0 m joins cones 2 m apart (midpoint keeps 88 % of the on-cone response) and leaves a valley on a 6 m track.
+  double sigma_m = 1.0;
+  /// Fast mode: tune the blur to the track width and cone spacing seen in the grid.
+  bool auto_tune = true;
+  /// Cost of the centre of one isolated occupied cell after the blur (0..100): the gain. 100 makes every
+  /// obstacle lethal at its own cell; walls of several cells saturate and the valley between them stays below.
+  double cell_peak_cost = 100.0;
+  /// Fast mode: weigh each occupied cell by 1 / (occupied cells within cone_radius_m), so that every cone
+  /// carries about the same mass whatever its range (a near cone fills ten cells, a far one one or two). The
+  /// valley's depth then depends on the track, not on how close the cones are; continuous walls still saturate.
+  bool cone_normalize = true;
+  double cone_radius_m = 0.3;
+  /// sigma across the track = width_gain * track width. For two walls at +-w/2 the centre is a minimum only
+  /// when sigma < w/2; w/5 leaves a clear valley whose slope the integer cost still resolves at 0.3 m.
+  double width_gain = 0.2;
+  /// sigma along the track = max(sigma across, spacing_gain * cone spacing). With cone normalisation each cone
+  /// peaks at cell_peak_cost; midway between two cones s apart the sum is 2 exp(-(s/2)^2 / (2 sigma^2)) of that:
+  /// 0.92 at sigma = s/2.5, 1.08 at s/2.2. 0.45 (s/2.2) keeps the wall saturated between cones with margin.
+  double spacing_gain = 0.45;
+  double sigma_min_m = 0.3;
+  double sigma_max_m = 2.5;
+  /// Track width and cone spacing used until the first estimate, m (the evGrandPrix kart track).
+  double default_track_width_m = 6.0;
+  double default_cone_spacing_m = 2.0;
+  /// Accepted ranges of the estimates, m; measurements outside are dropped.
+  double track_width_min_m = 2.0;
+  double track_width_max_m = 12.0;
+  double cone_spacing_min_m = 0.8;
+  double cone_spacing_max_m = 8.0;
+  /// Cones within this distance ahead of and behind the LiDAR feed the estimate, m (with cones 5 m apart only
+  /// two or three per side are in view ahead); exponential smoothing weight of a new estimate (0..1].
+  double window_m = 10.0;
+  double smoothing = 0.3;
+  /// Blobs larger than this are not cones (walls, vehicles) and do not count for the spacing, m^2.
+  double max_cone_area_m2 = 0.5;
+  /// Blobs closer than this merge into one cone (a cone hit by several beams), m.
+  double cone_merge_distance_m = 0.5;
+  /// The blur runs on a grid coarsened by up to this factor when sigma spans enough cells (each coarse cell
+  /// still gets >= 2.5 cells of sigma), then is interpolated back. 1 disables it.
+  int max_downsample = 4;
+};
+
+struct PerceptionParams {
+  Mode mode = Mode::fast;
+  /// Larger clouds are decimated evenly to this many points (bounded time and memory); the grid is marked
+  /// degraded. A 128-beam LiDAR gives about 260k points per revolution.
+  std::size_t max_input_points = 500000;
+  /// Fewer valid points than this in the region of interest: empty grid (the sensor is blocked or absent).
+  std::size_t min_points = 100;
+  RoiParams roi;
+  GroundParams ground;
+  GridParams grid;
+  BlurParams blur;
+
+  int rows() const;
+  int cols() const;
+  /// Throws config::ConfigError naming the field when a value is out of range.
+  void validate() const;
+};
+
+/// Reads the `perception:` map's content (unknown keys rejected) and validates.
+PerceptionParams load_perception(config::Reader& reader);
+/// Reads a file with a top-level `perception:` map.
+PerceptionParams load_perception_file(const std::string& path);
+/// The effective configuration as YAML text (printed at start).
+std::string describe(const PerceptionParams& params);
+
+}  // namespace kart::perception

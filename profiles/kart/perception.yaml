@@ -1,0 +1,48 @@
+# Perception: ground removal, occupancy grid and cost blur (see include/kart/perception/params.hpp for the
+# reason behind each value). Angles in degrees, converted where they are read.
+perception:
+  mode: fast                     # fast (default) or paper (the paper's reference pipeline)
+  max_input_points: 500000       # larger clouds are decimated evenly and the grid marked degraded
+  min_points: 100                # fewer points in the region of interest: empty grid
+  roi:                           # base frame
+    z_min_m: -1.5
+    z_max_m: 2.5
+    self_x_min_m: -0.4           # the kart itself
+    self_x_max_m: 1.6
+    self_y_half_m: 0.7
+  ground:
+    max_iterations: 100          # PCL RANSAC (paper mode)
+    distance_threshold_m: 0.05
+    axis_tolerance_deg: 10.0
+    min_inliers: 200
+    max_height_error_m: 0.3        # the plane must pass this close to the base origin (on the ground)
+    fast_sample_points: 512
+    fast_iterations: 24
+    fast_candidate_band_m: 0.5
+    fast_refine_passes: 2
+  grid:                          # centred on the LiDAR; rows forward, columns to the right
+    length_m: 30.1               # 301 rows: an odd count puts the LiDAR in the centre row, 15 m of look-ahead
+    width_m: 20.1                # 201 columns
+    resolution_m: 0.1
+    max_obstacle_height_m: 1.5
+  blur:
+    sigma_m: 1.0                 # paper mode, and fast mode without auto_tune
+    auto_tune: true
+    cell_peak_cost: 100.0
+    cone_normalize: true         # every cone weighs about the same, near or far (fast mode)
+    cone_radius_m: 0.3
+    width_gain: 0.2              # sigma across = 0.2 * track width
+    spacing_gain: 0.45           # sigma along >= cone spacing / 2.2
+    sigma_min_m: 0.3
+    sigma_max_m: 2.5
+    default_track_width_m: 6.0
+    default_cone_spacing_m: 2.0
+    track_width_min_m: 2.0
+    track_width_max_m: 12.0
+    cone_spacing_min_m: 0.8
+    cone_spacing_max_m: 8.0
+    window_m: 10.0
+    smoothing: 0.3
+    max_cone_area_m2: 0.5
+    cone_merge_distance_m: 0.5
+    max_downsample: 4

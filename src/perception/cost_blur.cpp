@@ -1,0 +1,270 @@
+// Gaussian blur of the occupancy grid into the cost grid (OpenCV), and the track estimate that tunes it.
+//
+// Cost = min(100, cell_peak_cost * 2 pi sx sy * (G * occupancy)), sx, sy in cells: one isolated occupied cell
+// peaks at cell_peak_cost, a wall of several cells saturates, and between two walls the costs fall into a valley.
+// In fast mode each occupied cell is first divided by the occupied cells around it (cone normalisation), so a
+// whole cone, rather than each of its cells, peaks at cell_peak_cost.
+// Auto-tuning: sigma_across = width_gain * w keeps the centre a minimum (it is one only while sigma < w/2), and
+// sigma_along = max(sigma_across, spacing_gain * s) keeps the wall continuous between cones s apart. The grid's
+// rows run forward, so on the segment ahead "along" is the row direction and "across" the column direction.
+// When sigma spans many cells the blur runs on a grid coarsened by an integer factor (block mean), with the sigma
+// reduced by the variance the block mean and the bilinear interpolation back add (f^2/12 + f^2/6 cells^2).
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "stages.hpp"
+
+namespace kart::perception::detail {
+namespace {
+
+constexpr double kTwoPi = 6.283185307179586;
+constexpr int kMaxCones = 256;
+
+struct Cone {
+  double fwd_m;   // ahead of the LiDAR
+  double left_m;  // left of the LiDAR
+  double area;    // cells
+};
+
+double median_of(double* values, int n) {
+  std::nth_element(values, values + n / 2, values + n);
+  return values[n / 2];
+}
+
+double point_segment_distance(double px, double py, double ax, double ay, double bx, double by) {
+  const double vx = bx - ax, vy = by - ay;
+  const double len2 = vx * vx + vy * vy;
+  double t = len2 > 0.0 ? ((px - ax) * vx + (py - ay) * vy) / len2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  const double dx = px - (ax + t * vx), dy = py - (ay + t * vy);
+  return std::sqrt(dx * dx + dy * dy);
+}
+
+}  // namespace
+
+struct CostBlur::Impl {
+  BlurParams params;
+  int rows, cols;
+  double resolution_m;
+  int lidar_row, lidar_col;
+  cv::Mat occupancy_f, neighbours, coarse, coarse_blurred, blurred;
+  cv::Mat labels, stats, centroids;
+  std::array<Cone, kMaxCones> cones{};
+  std::array<int, kMaxCones> side{};
+  std::array<double, 2 * kMaxCones> samples{};
+  bool have_width = false, have_spacing = false;
+  double width_m = 0.0, spacing_m = 0.0;
+
+  std::vector<float> weights;  // per occupied cell
+
+  TrackEstimate estimate(const cv::Mat& occ8);
+  void blur(const std::vector<std::uint32_t>& occupied, double sigma_along_cells, double sigma_across_cells);
+};
+
+TrackEstimate CostBlur::Impl::estimate(const cv::Mat& occ8) {
+  TrackEstimate est;
+  // Only the window around the LiDAR (a large grid need not be labelled whole).
+  const int wr = static_cast<int>(std::ceil(params.window_m / resolution_m));
+  const int wc = static_cast<int>(std::ceil(params.track_width_max_m / resolution_m));
+  const int r0 = std::max(0, lidar_row - wr), r1 = std::min(rows, lidar_row + wr + 1);
+  const int c0 = std::max(0, lidar_col - wc), c1 = std::min(cols, lidar_col + wc + 1);
+  const cv::Mat window = occ8(cv::Range(r0, r1), cv::Range(c0, c1));
+  const int n_labels = cv::connectedComponentsWithStats(window, labels, stats, centroids, 8, CV_32S);
+  const double cell_area_m2 = resolution_m * resolution_m;
+  int n = 0;
+  for (int i = 1; i < n_labels && n < kMaxCones; ++i) {
+    const int area = stats.at<int>(i, cv::CC_STAT_AREA);
+    if (area * cell_area_m2 > params.max_cone_area_m2) continue;
+    const double col = centroids.at<double>(i, 0) + c0, row = centroids.at<double>(i, 1) + r0;
+    const double fwd = (row - lidar_row) * resolution_m;
+    const double left = (lidar_col - col) * resolution_m;
+    if (std::abs(fwd) > params.window_m || std::abs(left) > params.track_width_max_m) continue;
+    // Merge with a blob of the same cone (several beams, a split arc).
+    bool merged = false;
+    for (int j = 0; j < n; ++j) {
+      const double dx = cones[j].fwd_m - fwd, dy = cones[j].left_m - left;
+      if (dx * dx + dy * dy < params.cone_merge_distance_m * params.cone_merge_distance_m) {
+        const double w = cones[j].area + area;
+        cones[j].fwd_m = (cones[j].fwd_m * cones[j].area + fwd * area) / w;
+        cones[j].left_m = (cones[j].left_m * cones[j].area + left * area) / w;
+        cones[j].area = w;
+        merged = true;
+        break;
+      }
+    }
+    if (!merged) cones[n++] = Cone{fwd, left, static_cast<double>(area)};
+  }
+  if (n < 4) return est;
+  std::sort(cones.begin(), cones.begin() + n, [](const Cone& a, const Cone& b) { return a.fwd_m < b.fwd_m; });
+
+  // Sides: walk forward from the rearmost cone keeping the middle between the latest left and right cones
+  // (it starts on the kart's axis: the kart is on the track).
+  double centre = 0.0;
+  bool seen[2] = {false, false};
+  double last[2] = {0.0, 0.0};
+  for (int i = 0; i < n; ++i) {
+    const int s = cones[i].left_m > centre ? 0 : 1;
+    side[i] = s;
+    seen[s] = true;
+    last[s] = cones[i].left_m;
+    if (seen[0] && seen[1]) centre = 0.5 * (last[0] + last[1]);
+  }
+
+  // Spacing: consecutive cones of one side.
+  int ns = 0;
+  for (int s = 0; s < 2; ++s) {
+    int prev = -1;
+    for (int i = 0; i < n; ++i) {
+      if (side[i] != s) continue;
+      if (prev >= 0) {
+        const double d = std::hypot(cones[i].fwd_m - cones[prev].fwd_m, cones[i].left_m - cones[prev].left_m);
+        if (d >= params.cone_spacing_min_m && d <= params.cone_spacing_max_m) samples[ns++] = d;
+      }
+      prev = i;
+    }
+  }
+  if (ns >= 2) {
+    est.spacing_valid = true;
+    est.spacing_m = median_of(samples.data(), ns);
+  }
+
+  // Width: distance from each cone to the polyline of the other side's cones.
+  int nw = 0;
+  for (int i = 0; i < n; ++i) {
+    double best = 1e9;
+    int prev = -1;
+    for (int j = 0; j < n; ++j) {
+      if (side[j] == side[i]) continue;
+      best = std::min(best, std::hypot(cones[i].fwd_m - cones[j].fwd_m, cones[i].left_m - cones[j].left_m));
+      if (prev >= 0 && std::hypot(cones[j].fwd_m - cones[prev].fwd_m, cones[j].left_m - cones[prev].left_m) <=
+                           params.cone_spacing_max_m) {
+        best = std::min(best, point_segment_distance(cones[i].fwd_m, cones[i].left_m, cones[prev].fwd_m,
+                                                     cones[prev].left_m, cones[j].fwd_m, cones[j].left_m));
+      }
+      prev = j;
+    }
+    if (best >= params.track_width_min_m && best <= params.track_width_max_m) samples[nw++] = best;
+  }
+  if (nw >= 2) {
+    est.width_valid = true;
+    est.width_m = median_of(samples.data(), nw);
+  }
+  return est;
+}
+
+void CostBlur::Impl::blur(const std::vector<std::uint32_t>& occupied, double sigma_along_cells, double sigma_across_cells) {
+  // Coarsening factor: keep at least 2.5 cells of sigma on the coarse grid; it must divide the grid.
+  const double sigma_min_cells = std::min(sigma_along_cells, sigma_across_cells);
+  int f = std::clamp(static_cast<int>(std::floor(sigma_min_cells / 2.5)), 1, params.max_downsample);
+  while (f > 1 && (rows % f != 0 || cols % f != 0)) --f;
+  if (f == 1) {
+    occupancy_f.setTo(0.f);
+    for (std::size_t k = 0; k < occupied.size(); ++k) {
+      occupancy_f.ptr<float>(static_cast<int>(occupied[k] / cols))[occupied[k] % cols] = weights[k];
+    }
+    cv::GaussianBlur(occupancy_f, blurred, cv::Size(0, 0), sigma_across_cells, sigma_along_cells, cv::BORDER_CONSTANT);
+    return;
+  }
+  // Block means of the (weighted) occupancy, accumulated straight from the occupied cells.
+  const double extra = f * f / 4.0;  // block mean (f^2/12) + linear interpolation (f^2/6), fine cells^2
+  const double sx = std::sqrt(std::max(sigma_across_cells * sigma_across_cells - extra, 0.25)) / f;
+  const double sy = std::sqrt(std::max(sigma_along_cells * sigma_along_cells - extra, 0.25)) / f;
+  coarse.create(rows / f, cols / f, CV_32F);
+  coarse.setTo(0.f);
+  const float inv_area = 1.f / static_cast<float>(f * f);
+  for (std::size_t k = 0; k < occupied.size(); ++k) {
+    const int r = static_cast<int>(occupied[k] / cols), c = static_cast<int>(occupied[k] % cols);
+    coarse.ptr<float>(r / f)[c / f] += weights[k] * inv_area;
+  }
+  cv::GaussianBlur(coarse, coarse_blurred, cv::Size(0, 0), sx, sy, cv::BORDER_CONSTANT);
+  cv::resize(coarse_blurred, blurred, cv::Size(cols, rows), 0, 0, cv::INTER_LINEAR);
+}
+
+CostBlur::CostBlur(const BlurParams& params, int rows, int cols, double resolution_m, int lidar_row, int lidar_col)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->params = params;
+  impl_->rows = rows;
+  impl_->cols = cols;
+  impl_->resolution_m = resolution_m;
+  impl_->lidar_row = lidar_row;
+  impl_->lidar_col = lidar_col;
+  impl_->occupancy_f.create(rows, cols, CV_32F);
+  impl_->blurred.create(rows, cols, CV_32F);
+
+}
+
+CostBlur::~CostBlur() = default;
+CostBlur::CostBlur(CostBlur&&) noexcept = default;
+CostBlur& CostBlur::operator=(CostBlur&&) noexcept = default;
+
+void CostBlur::reset() {
+  impl_->have_width = false;
+  impl_->have_spacing = false;
+}
+
+void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_t>& occupied, bool fast,
+                   std::int8_t* cost_out, BlurResult& result) {
+  Impl& m = *impl_;
+  const BlurParams& p = m.params;
+  const cv::Mat occ8(m.rows, m.cols, CV_8U, const_cast<std::uint8_t*>(occupancy));
+  double sigma_along_m = p.sigma_m, sigma_across_m = p.sigma_m;
+  result = BlurResult{};
+  const bool auto_tune = fast && p.auto_tune;
+  if (auto_tune) {
+    const TrackEstimate est = m.estimate(occ8);
+    if (est.width_valid) {
+      m.width_m = m.have_width ? m.width_m + p.smoothing * (est.width_m - m.width_m) : est.width_m;
+      m.have_width = true;
+    }
+    if (est.spacing_valid) {
+      m.spacing_m = m.have_spacing ? m.spacing_m + p.smoothing * (est.spacing_m - m.spacing_m) : est.spacing_m;
+      m.have_spacing = true;
+    }
+    result.measured = est.width_valid || est.spacing_valid;
+    const double w = m.have_width ? m.width_m : p.default_track_width_m;
+    const double s = m.have_spacing ? m.spacing_m : p.default_cone_spacing_m;
+    result.track_width_m = w;
+    result.cone_spacing_m = s;
+    sigma_across_m = std::clamp(p.width_gain * w, p.sigma_min_m, p.sigma_max_m);
+    sigma_along_m = std::clamp(std::max(sigma_across_m, p.spacing_gain * s), p.sigma_min_m, p.sigma_max_m);
+  } else {
+    result.track_width_m = p.default_track_width_m;
+    result.cone_spacing_m = p.default_cone_spacing_m;
+  }
+  result.sigma_along_m = sigma_along_m;
+  result.sigma_across_m = sigma_across_m;
+
+  const double sy = sigma_along_m / m.resolution_m, sx = sigma_across_m / m.resolution_m;
+  // Cell weights: 1, or with cone normalisation 1 / (occupied cells within cone_radius_m).
+  m.weights.resize(occupied.size());
+  if (fast && p.cone_normalize) {
+    const int k = static_cast<int>(std::lround(p.cone_radius_m / m.resolution_m));
+    for (std::size_t i = 0; i < occupied.size(); ++i) {
+      const int r = static_cast<int>(occupied[i] / m.cols), c = static_cast<int>(occupied[i] % m.cols);
+      int count = 0;
+      for (int rr = std::max(0, r - k); rr <= std::min(m.rows - 1, r + k); ++rr) {
+        const std::uint8_t* row = occupancy + static_cast<std::size_t>(rr) * m.cols;
+        for (int cc = std::max(0, c - k); cc <= std::min(m.cols - 1, c + k); ++cc) count += row[cc];
+      }
+      m.weights[i] = 1.f / static_cast<float>(std::max(count, 1));
+    }
+  } else {
+    std::fill(m.weights.begin(), m.weights.end(), 1.f);
+  }
+  m.blur(occupied, sy, sx);
+  const float gain = static_cast<float>(p.cell_peak_cost * kTwoPi * sx * sy);
+  for (int r = 0; r < m.rows; ++r) {
+    const float* src = m.blurred.ptr<float>(r);
+    std::int8_t* dst = cost_out + static_cast<std::size_t>(r) * m.cols;
+    for (int c = 0; c < m.cols; ++c) {
+      const float v = std::min(100.f, std::max(0.f, src[c] * gain) + 0.5f);
+      dst[c] = static_cast<std::int8_t>(v);
+    }
+  }
+}
+
+}  // namespace kart::perception::detail

@@ -1,0 +1,186 @@
+#include "kart/perception/params.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace kart::perception {
+namespace {
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+}
+
+const char* to_string(Mode mode) { return mode == Mode::paper ? "paper" : "fast"; }
+
+int PerceptionParams::rows() const { return static_cast<int>(std::lround(grid.length_m / grid.resolution_m)); }
+int PerceptionParams::cols() const { return static_cast<int>(std::lround(grid.width_m / grid.resolution_m)); }
+
+void PerceptionParams::validate() const {
+  using config::require_that;
+  const std::string w = "perception";
+  require_that(max_input_points >= 1000 && max_input_points <= 5000000, w, "max_input_points", "must be in [1000, 5e6]");
+  require_that(min_points >= 3, w, "min_points", "must be at least 3");
+  require_that(roi.z_min_m < roi.z_max_m, w, "roi.z_min_m/z_max_m", "z_min_m must be below z_max_m");
+  require_that(roi.self_x_min_m <= roi.self_x_max_m && roi.self_y_half_m >= 0.0, w, "roi.self_*",
+               "self box must have self_x_min_m <= self_x_max_m and self_y_half_m >= 0");
+  require_that(ground.max_iterations >= 1 && ground.max_iterations <= 100000, w, "ground.max_iterations",
+               "must be in [1, 100000]");
+  require_that(ground.distance_threshold_m > 0.0 && ground.distance_threshold_m <= 0.5, w,
+               "ground.distance_threshold_m", "must be in (0, 0.5] m");
+  require_that(ground.axis_tolerance_rad > 0.0 && ground.axis_tolerance_rad < 0.7854, w, "ground.axis_tolerance_deg",
+               "must be in (0, 45) deg");
+  require_that(ground.min_inliers >= 3, w, "ground.min_inliers", "must be at least 3");
+  require_that(ground.max_height_error_m > 0.0 && ground.max_height_error_m <= 2.0, w, "ground.max_height_error_m",
+               "must be in (0, 2] m");
+  require_that(ground.fast_sample_points >= 16 && ground.fast_sample_points <= 100000, w, "ground.fast_sample_points",
+               "must be in [16, 100000]");
+  require_that(ground.fast_iterations >= 0 && ground.fast_iterations <= 10000, w, "ground.fast_iterations",
+               "must be in [0, 10000]");
+  require_that(ground.fast_candidate_band_m > ground.distance_threshold_m && ground.fast_candidate_band_m <= 3.0, w,
+               "ground.fast_candidate_band_m", "must exceed distance_threshold_m and be at most 3 m");
+  require_that(ground.fast_refine_passes >= 0 && ground.fast_refine_passes <= 10, w, "ground.fast_refine_passes",
+               "must be in [0, 10]");
+  require_that(grid.resolution_m >= 0.01 && grid.resolution_m <= 2.0, w, "grid.resolution_m", "must be in [0.01, 2] m");
+  require_that(grid.length_m >= 1.0 && grid.width_m >= 1.0, w, "grid.length_m/width_m", "must be at least 1 m");
+  require_that(rows() >= 4 && cols() >= 4 && rows() <= 4000 && cols() <= 4000, w, "grid",
+               "length_m / resolution_m and width_m / resolution_m must give 4..4000 cells");
+  require_that(std::abs(rows() * grid.resolution_m - grid.length_m) < 1e-6 * grid.length_m + 1e-9 &&
+                   std::abs(cols() * grid.resolution_m - grid.width_m) < 1e-6 * grid.width_m + 1e-9,
+               w, "grid", "length_m and width_m must be whole multiples of resolution_m");
+  require_that(grid.max_obstacle_height_m > ground.distance_threshold_m, w, "grid.max_obstacle_height_m",
+               "must exceed ground.distance_threshold_m");
+  require_that(blur.sigma_min_m > 0.0 && blur.sigma_min_m <= blur.sigma_max_m && blur.sigma_max_m <= 10.0, w,
+               "blur.sigma_min_m/sigma_max_m", "need 0 < sigma_min_m <= sigma_max_m <= 10 m");
+  require_that(blur.sigma_m >= blur.sigma_min_m && blur.sigma_m <= blur.sigma_max_m, w, "blur.sigma_m",
+               "must lie in [sigma_min_m, sigma_max_m]");
+  require_that(blur.cell_peak_cost > 0.0 && blur.cell_peak_cost <= 10000.0, w, "blur.cell_peak_cost",
+               "must be in (0, 10000]");
+  require_that(blur.cone_radius_m >= grid.resolution_m && blur.cone_radius_m <= 2.0, w, "blur.cone_radius_m",
+               "must be in [resolution_m, 2] m");
+  require_that(blur.width_gain > 0.0 && blur.width_gain < 0.5, w, "blur.width_gain",
+               "must be in (0, 0.5): at sigma >= w/2 the valley between two walls disappears");
+  require_that(blur.spacing_gain > 0.0 && blur.spacing_gain <= 2.0, w, "blur.spacing_gain", "must be in (0, 2]");
+  require_that(blur.track_width_min_m > 0.0 && blur.track_width_min_m < blur.track_width_max_m, w,
+               "blur.track_width_min_m/max_m", "need 0 < min < max");
+  require_that(blur.cone_spacing_min_m > 0.0 && blur.cone_spacing_min_m < blur.cone_spacing_max_m, w,
+               "blur.cone_spacing_min_m/max_m", "need 0 < min < max");
+  require_that(blur.default_track_width_m >= blur.track_width_min_m &&
+                   blur.default_track_width_m <= blur.track_width_max_m,
+               w, "blur.default_track_width_m", "must lie in [track_width_min_m, track_width_max_m]");
+  require_that(blur.default_cone_spacing_m >= blur.cone_spacing_min_m &&
+                   blur.default_cone_spacing_m <= blur.cone_spacing_max_m,
+               w, "blur.default_cone_spacing_m", "must lie in [cone_spacing_min_m, cone_spacing_max_m]");
+  require_that(blur.window_m > 1.0, w, "blur.window_m", "must exceed 1 m");
+  require_that(blur.smoothing > 0.0 && blur.smoothing <= 1.0, w, "blur.smoothing", "must be in (0, 1]");
+  require_that(blur.max_cone_area_m2 > 0.0, w, "blur.max_cone_area_m2", "must be positive");
+  require_that(blur.cone_merge_distance_m >= 0.0, w, "blur.cone_merge_distance_m", "must not be negative");
+  require_that(blur.max_downsample >= 1 && blur.max_downsample <= 8, w, "blur.max_downsample", "must be in [1, 8]");
+}
+
+PerceptionParams load_perception(config::Reader& r) {
+  PerceptionParams p;
+  std::string mode = to_string(p.mode);
+  r.get("mode", mode);
+  if (mode == "paper") p.mode = Mode::paper;
+  else if (mode == "fast") p.mode = Mode::fast;
+  else r.fail("mode", "must be 'paper' or 'fast', got '" + mode + "'");
+  r.get("max_input_points", p.max_input_points);
+  r.get("min_points", p.min_points);
+  {
+    config::Reader c = r.child("roi");
+    c.get("z_min_m", p.roi.z_min_m);
+    c.get("z_max_m", p.roi.z_max_m);
+    c.get("self_x_min_m", p.roi.self_x_min_m);
+    c.get("self_x_max_m", p.roi.self_x_max_m);
+    c.get("self_y_half_m", p.roi.self_y_half_m);
+    c.finish();
+  }
+  {
+    config::Reader c = r.child("ground");
+    c.get("max_iterations", p.ground.max_iterations);
+    c.get("distance_threshold_m", p.ground.distance_threshold_m);
+    c.get_deg_as_rad("axis_tolerance_deg", p.ground.axis_tolerance_rad);
+    c.get("min_inliers", p.ground.min_inliers);
+    c.get("max_height_error_m", p.ground.max_height_error_m);
+    c.get("fast_sample_points", p.ground.fast_sample_points);
+    c.get("fast_iterations", p.ground.fast_iterations);
+    c.get("fast_candidate_band_m", p.ground.fast_candidate_band_m);
+    c.get("fast_refine_passes", p.ground.fast_refine_passes);
+    c.finish();
+  }
+  {
+    config::Reader c = r.child("grid");
+    c.get("length_m", p.grid.length_m);
+    c.get("width_m", p.grid.width_m);
+    c.get("resolution_m", p.grid.resolution_m);
+    c.get("max_obstacle_height_m", p.grid.max_obstacle_height_m);
+    c.finish();
+  }
+  {
+    config::Reader c = r.child("blur");
+    c.get("sigma_m", p.blur.sigma_m);
+    c.get("auto_tune", p.blur.auto_tune);
+    c.get("cell_peak_cost", p.blur.cell_peak_cost);
+    c.get("cone_normalize", p.blur.cone_normalize);
+    c.get("cone_radius_m", p.blur.cone_radius_m);
+    c.get("width_gain", p.blur.width_gain);
+    c.get("spacing_gain", p.blur.spacing_gain);
+    c.get("sigma_min_m", p.blur.sigma_min_m);
+    c.get("sigma_max_m", p.blur.sigma_max_m);
+    c.get("default_track_width_m", p.blur.default_track_width_m);
+    c.get("default_cone_spacing_m", p.blur.default_cone_spacing_m);
+    c.get("track_width_min_m", p.blur.track_width_min_m);
+    c.get("track_width_max_m", p.blur.track_width_max_m);
+    c.get("cone_spacing_min_m", p.blur.cone_spacing_min_m);
+    c.get("cone_spacing_max_m", p.blur.cone_spacing_max_m);
+    c.get("window_m", p.blur.window_m);
+    c.get("smoothing", p.blur.smoothing);
+    c.get("max_cone_area_m2", p.blur.max_cone_area_m2);
+    c.get("cone_merge_distance_m", p.blur.cone_merge_distance_m);
+    c.get("max_downsample", p.blur.max_downsample);
+    c.finish();
+  }
+  r.finish();
+  p.validate();
+  return p;
+}
+
+PerceptionParams load_perception_file(const std::string& path) {
+  config::Reader root = config::Reader::from_file(path);
+  if (!root.has("perception")) root.fail("perception", "the file needs a top-level 'perception:' map");
+  config::Reader r = root.child("perception");
+  PerceptionParams p = load_perception(r);
+  root.finish();
+  return p;
+}
+
+std::string describe(const PerceptionParams& p) {
+  std::ostringstream o;
+  o << "perception:\n"
+    << "  mode: " << to_string(p.mode) << "\n"
+    << "  max_input_points: " << p.max_input_points << "\n"
+    << "  min_points: " << p.min_points << "\n"
+    << "  roi: {z_min_m: " << p.roi.z_min_m << ", z_max_m: " << p.roi.z_max_m << ", self_x_min_m: " << p.roi.self_x_min_m
+    << ", self_x_max_m: " << p.roi.self_x_max_m << ", self_y_half_m: " << p.roi.self_y_half_m << "}\n"
+    << "  ground: {max_iterations: " << p.ground.max_iterations
+    << ", distance_threshold_m: " << p.ground.distance_threshold_m
+    << ", axis_tolerance_deg: " << p.ground.axis_tolerance_rad * kRadToDeg << ", min_inliers: " << p.ground.min_inliers
+    << ", max_height_error_m: " << p.ground.max_height_error_m
+    << ", fast_sample_points: " << p.ground.fast_sample_points << ", fast_iterations: " << p.ground.fast_iterations
+    << ", fast_candidate_band_m: " << p.ground.fast_candidate_band_m
+    << ", fast_refine_passes: " << p.ground.fast_refine_passes << "}\n"
+    << "  grid: {length_m: " << p.grid.length_m << ", width_m: " << p.grid.width_m
+    << ", resolution_m: " << p.grid.resolution_m << ", max_obstacle_height_m: " << p.grid.max_obstacle_height_m << "}\n"
+    << "  blur: {sigma_m: " << p.blur.sigma_m << ", auto_tune: " << (p.blur.auto_tune ? "true" : "false")
+    << ", cell_peak_cost: " << p.blur.cell_peak_cost << ", cone_normalize: " << (p.blur.cone_normalize ? "true" : "false")
+    << ", cone_radius_m: " << p.blur.cone_radius_m << ", width_gain: " << p.blur.width_gain
+    << ", spacing_gain: " << p.blur.spacing_gain << ", sigma_min_m: " << p.blur.sigma_min_m
+    << ", sigma_max_m: " << p.blur.sigma_max_m << ", default_track_width_m: " << p.blur.default_track_width_m
+    << ", default_cone_spacing_m: " << p.blur.default_cone_spacing_m
+    << ", track_width_min_m: " << p.blur.track_width_min_m << ", track_width_max_m: " << p.blur.track_width_max_m
+    << ", cone_spacing_min_m: " << p.blur.cone_spacing_min_m << ", cone_spacing_max_m: " << p.blur.cone_spacing_max_m
+    << ", window_m: " << p.blur.window_m << ", smoothing: " << p.blur.smoothing
+    << ", max_cone_area_m2: " << p.blur.max_cone_area_m2 << ", cone_merge_distance_m: " << p.blur.cone_merge_distance_m
+    << ", max_downsample: " << p.blur.max_downsample << "}\n";
+  return o.str();
+}
+
+}  // namespace kart::perception

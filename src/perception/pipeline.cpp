@@ -1,0 +1,272 @@
+// The perception pipeline: crop -> ground -> flatten -> blur, each timed; bad input gives a marked grid.
+#include "kart/perception/pipeline.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "kart/common/clock.hpp"
+#include "kart/common/log.hpp"
+#include "stages.hpp"
+
+namespace kart::perception {
+namespace {
+constexpr const char* kLog = "perception";
+// Frames a previous plane stays usable as the fallback when the ground is not found (1 s at 10 Hz).
+constexpr int kPlaneFallbackFrames = 10;
+
+enum class Cls : std::uint8_t { ground, obstacle, below, above };
+}  // namespace
+
+struct Pipeline::Impl {
+  PerceptionParams params;
+  Eigen::Matrix3f R_base_lidar;
+  Eigen::Vector3f t_base_lidar;
+  int rows, cols;
+  double origin_x_m, origin_y_m;
+  detail::FastGround fast_ground;
+  detail::PclGround pcl_ground;
+  detail::CostBlur blur;
+
+  std::vector<Eigen::Vector3f> points;  // base frame, after crop
+  std::vector<std::uint32_t> source;    // index into the input cloud
+  std::vector<std::uint8_t> inlier_mask;
+  std::vector<Cls> cls;
+  std::vector<PointLabel> labels;
+  std::vector<std::uint8_t> occupancy;
+  std::vector<std::uint32_t> occupied;  // indices of the occupied cells
+  PointCloud non_ground;
+
+  Eigen::Vector4f last_plane = Eigen::Vector4f(0.f, 0.f, 1.f, 0.f);
+  int frames_since_plane = kPlaneFallbackFrames + 1;
+  std::uint64_t bad_frames = 0;
+
+  Impl(const PerceptionParams& p, const Eigen::Isometry3d& T)
+      : params(p),
+        R_base_lidar(T.linear().cast<float>()),
+        t_base_lidar(T.translation().cast<float>()),
+        rows(p.rows()),
+        cols(p.cols()),
+        origin_x_m(T.translation().x() - (rows / 2 + 0.5) * p.grid.resolution_m),
+        origin_y_m(T.translation().y() + (cols / 2 + 0.5) * p.grid.resolution_m),
+        fast_ground(p.ground),
+        pcl_ground(p.ground),
+        blur(p.blur, rows, cols, p.grid.resolution_m, rows / 2, cols / 2),
+        occupancy(static_cast<std::size_t>(rows) * cols, 0) {
+    non_ground.frame_id = "base";
+  }
+
+  void fill_empty(CostGrid& grid, FrameStats& stats, const char* reason) {
+    std::fill(grid.cost.begin(), grid.cost.end(), std::int8_t{-1});
+    std::fill(occupancy.begin(), occupancy.end(), std::uint8_t{0});
+    grid.quality = GridQuality::empty;
+    stats.quality = GridQuality::empty;
+    stats.reason = reason;
+  }
+};
+
+Pipeline::Pipeline(const PerceptionParams& params, const Eigen::Isometry3d& T_base_lidar) {
+  params.validate();
+  impl_ = std::make_unique<Impl>(params, T_base_lidar);
+}
+
+Pipeline::~Pipeline() = default;
+Pipeline::Pipeline(Pipeline&&) noexcept = default;
+Pipeline& Pipeline::operator=(Pipeline&&) noexcept = default;
+
+const PointCloud& Pipeline::non_ground_base() const { return impl_->non_ground; }
+const std::vector<PointLabel>& Pipeline::labels() const { return impl_->labels; }
+const std::vector<std::uint8_t>& Pipeline::occupancy() const { return impl_->occupancy; }
+const PerceptionParams& Pipeline::params() const { return impl_->params; }
+std::uint64_t Pipeline::bad_frames() const { return impl_->bad_frames; }
+
+void Pipeline::reset() {
+  impl_->fast_ground.reset();
+  impl_->blur.reset();
+  impl_->frames_since_plane = kPlaneFallbackFrames + 1;
+}
+
+bool Pipeline::process(const PointCloud& cloud_lidar, CostGrid& grid, FrameStats& stats) {
+  Impl& m = *impl_;
+  const PerceptionParams& p = m.params;
+  const std::int64_t t0 = clock::mono_ns();
+  stats = FrameStats{};
+
+  grid.rows = m.rows;
+  grid.cols = m.cols;
+  grid.resolution_m = p.grid.resolution_m;
+  grid.origin_x_m = m.origin_x_m;
+  grid.origin_y_m = m.origin_y_m;
+  grid.stamp_ns = cloud_lidar.stamp_ns;
+  grid.seq = cloud_lidar.seq;
+  grid.cost.resize(static_cast<std::size_t>(m.rows) * m.cols);
+  m.non_ground.stamp_ns = cloud_lidar.stamp_ns;
+  m.non_ground.sensor_stamp_ns = cloud_lidar.sensor_stamp_ns;
+  m.non_ground.seq = cloud_lidar.seq;
+  m.non_ground.points.clear();
+
+  auto finish_bad = [&](const char* reason) {
+    m.fill_empty(grid, stats, reason);
+    ++m.bad_frames;
+    stats.total_ns = clock::mono_ns() - t0;
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "cloud seq %u: empty cost grid: %s (%zu points in)",
+                          static_cast<unsigned>(cloud_lidar.seq), reason, stats.input_points);
+    return false;
+  };
+
+  // --- crop: to base, drop invalid points, the kart itself and everything outside the region of interest ---
+  const std::size_t n_in = cloud_lidar.points.size();
+  stats.input_points = n_in;
+  if (n_in == 0) {
+    m.labels.clear();
+    return finish_bad("empty cloud");
+  }
+  const std::size_t stride = n_in > p.max_input_points ? (n_in + p.max_input_points - 1) / p.max_input_points : 1;
+  stats.decimated = stride > 1;
+  const std::size_t n_max = (n_in + stride - 1) / stride;
+  if (m.points.size() < n_max) {
+    m.points.resize(n_max);
+    m.source.resize(n_max);
+  }
+  if (stats.decimated) m.labels.clear();
+  else m.labels.assign(n_in, PointLabel::invalid);
+
+  const bool crop = p.mode == Mode::fast;
+  const float half_len = static_cast<float>(0.5 * p.grid.length_m), half_wid = static_cast<float>(0.5 * p.grid.width_m);
+  const float lx = m.t_base_lidar.x(), ly = m.t_base_lidar.y();
+  const float z_min = static_cast<float>(p.roi.z_min_m), z_max = static_cast<float>(p.roi.z_max_m);
+  const float sx0 = static_cast<float>(p.roi.self_x_min_m), sx1 = static_cast<float>(p.roi.self_x_max_m);
+  const float sy = static_cast<float>(p.roi.self_y_half_m);
+  std::size_t n = 0, valid = 0;
+  for (std::size_t i = 0; i < n_in; i += stride) {
+    const PointXYZIRT& q = cloud_lidar.points[i];
+    if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z) || (q.x == 0.f && q.y == 0.f && q.z == 0.f))
+      continue;
+    ++valid;
+    const Eigen::Vector3f pb = m.R_base_lidar * Eigen::Vector3f(q.x, q.y, q.z) + m.t_base_lidar;
+    const bool on_kart = pb.x() >= sx0 && pb.x() <= sx1 && std::abs(pb.y()) <= sy && pb.z() <= z_max;
+    const bool outside = crop && (std::abs(pb.x() - lx) > half_len || std::abs(pb.y() - ly) > half_wid ||
+                                  pb.z() < z_min || pb.z() > z_max);
+    if (on_kart || outside) {
+      if (!stats.decimated) m.labels[i] = PointLabel::cropped;
+      continue;
+    }
+    m.points[n] = pb;
+    m.source[n] = static_cast<std::uint32_t>(i);
+    ++n;
+  }
+  stats.valid_points = valid;
+  stats.cropped_points = n;
+  const std::int64_t t1 = clock::mono_ns();
+  stats.crop_ns = t1 - t0;
+  if (valid == 0) return finish_bad("no valid points (all non-finite or zero)");
+  if (n < p.min_points) return finish_bad("too few points in the region of interest");
+
+  // --- ground: fit the plane, classify every point by its height above it ---
+  detail::GroundFit fit;
+  const bool paper = p.mode == Mode::paper;
+  if (paper) fit = m.pcl_ground.fit(m.points.data(), n, m.inlier_mask);
+  else fit = m.fast_ground.fit(m.points.data(), n);
+  const char* reason = "";
+  bool degraded = false;
+  if (fit.found && std::abs(fit.plane.w()) > p.ground.max_height_error_m) fit.found = false;
+  if (fit.found) {
+    m.last_plane = fit.plane;
+    m.frames_since_plane = 0;
+  } else {
+    degraded = true;
+    reason = "no ground plane found: obstacles are heights above an assumed plane";
+    if (++m.frames_since_plane > kPlaneFallbackFrames) m.last_plane = Eigen::Vector4f(0.f, 0.f, 1.f, 0.f);
+    fit.plane = m.last_plane;
+    if (paper) std::fill(m.inlier_mask.begin(), m.inlier_mask.end(), std::uint8_t{0});
+  }
+  if (stats.decimated) {
+    degraded = true;
+    reason = "cloud larger than max_input_points: decimated";
+  }
+  const Eigen::Vector4f plane = fit.plane;
+  const float thr = static_cast<float>(p.ground.distance_threshold_m);
+  const float h_max = static_cast<float>(p.grid.max_obstacle_height_m);
+  if (m.cls.size() < n) m.cls.resize(n);
+  std::size_t n_ground = 0, n_obstacle = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    const Eigen::Vector3f& q = m.points[j];
+    const float h = plane.x() * q.x() + plane.y() * q.y() + plane.z() * q.z() + plane.w();
+    Cls c;
+    const bool is_ground = paper && fit.found ? m.inlier_mask[j] != 0 : std::abs(h) <= thr;
+    if (is_ground) c = Cls::ground;
+    else if (h > h_max) c = Cls::above;
+    else if (h > thr) c = Cls::obstacle;
+    else c = h < 0.f ? Cls::below : Cls::obstacle;  // paper path: a non-inlier within the band above the plane
+    m.cls[j] = c;
+    n_ground += c == Cls::ground;
+    n_obstacle += c == Cls::obstacle;
+  }
+  stats.ground_points = n_ground;
+  stats.obstacle_points = n_obstacle;
+  stats.plane_found = fit.found;
+  stats.plane_from_previous = fit.from_previous;
+  stats.plane_base = plane.cast<double>();
+  stats.lidar_height_m = plane.head<3>().cast<double>().dot(m.t_base_lidar.cast<double>()) + plane.w();
+  stats.plane_tilt_rad = std::acos(std::clamp(static_cast<double>(plane.z()), -1.0, 1.0));
+  const std::int64_t t2 = clock::mono_ns();
+  stats.ground_ns = t2 - t1;
+
+  // --- flatten: obstacle points into the occupancy grid ---
+  std::fill(m.occupancy.begin(), m.occupancy.end(), std::uint8_t{0});
+  m.occupied.clear();
+  const double inv_res = 1.0 / p.grid.resolution_m;
+  for (std::size_t j = 0; j < n; ++j) {
+    const Cls c = m.cls[j];
+    const std::uint32_t i = m.source[j];
+    if (!stats.decimated) {
+      m.labels[i] = c == Cls::ground     ? PointLabel::ground
+                    : c == Cls::obstacle ? PointLabel::obstacle
+                    : c == Cls::below    ? PointLabel::below_ground
+                                         : PointLabel::above_band;
+    }
+    if (c != Cls::obstacle) continue;
+    const Eigen::Vector3f& q = m.points[j];
+    const int row = static_cast<int>(std::floor((q.x() - m.origin_x_m) * inv_res));
+    const int col = static_cast<int>(std::floor((m.origin_y_m - q.y()) * inv_res));
+    if (row >= 0 && row < m.rows && col >= 0 && col < m.cols) {
+      const std::size_t cell = static_cast<std::size_t>(row) * m.cols + col;
+      if (!m.occupancy[cell]) m.occupied.push_back(static_cast<std::uint32_t>(cell));
+      m.occupancy[cell] = 1;
+    }
+    PointXYZIRT out = cloud_lidar.points[i];
+    out.x = q.x();
+    out.y = q.y();
+    out.z = q.z();
+    m.non_ground.points.push_back(out);
+  }
+  const std::int64_t t3 = clock::mono_ns();
+  stats.flatten_ns = t3 - t2;
+
+  // --- blur: the cost grid ---
+  detail::BlurResult br;
+  m.blur.run(m.occupancy.data(), m.occupied, !paper, grid.cost.data(), br);
+  stats.sigma_along_m = br.sigma_along_m;
+  stats.sigma_across_m = br.sigma_across_m;
+  stats.track_width_m = br.track_width_m;
+  stats.cone_spacing_m = br.cone_spacing_m;
+  stats.blur_measured = br.measured;
+  const std::int64_t t4 = clock::mono_ns();
+  stats.blur_ns = t4 - t3;
+  stats.total_ns = t4 - t0;
+
+  if (degraded) {
+    grid.quality = GridQuality::degraded;
+    stats.quality = GridQuality::degraded;
+    stats.reason = reason;
+    ++m.bad_frames;
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "cloud seq %u: degraded cost grid: %s (%zu points in, %zu valid)",
+                          static_cast<unsigned>(cloud_lidar.seq), reason, n_in, valid);
+    return false;
+  }
+  grid.quality = GridQuality::ok;
+  stats.quality = GridQuality::ok;
+  return true;
+}
+
+}  // namespace kart::perception

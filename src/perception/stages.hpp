@@ -1,0 +1,91 @@
+#pragma once
+// Internal stages of the perception pipeline. PCL and OpenCV types stay in their .cpp files.
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "kart/perception/params.hpp"
+
+namespace kart::perception::detail {
+
+/// A ground plane n . p + d = 0 (|n| = 1, n.z > 0) and how it was found.
+struct GroundFit {
+  bool found = false;
+  Eigen::Vector4f plane = Eigen::Vector4f(0.f, 0.f, 1.f, 0.f);
+  bool from_previous = false;
+  std::size_t inliers = 0;
+};
+
+/// Fast ground fit: candidates near the expected plane (previous frame's, else z_base = 0); RANSAC on an evenly
+/// strided subsample, seeded with the previous plane; least-squares refinement over all candidates.
+class FastGround {
+ public:
+  explicit FastGround(const GroundParams& params);
+  GroundFit fit(const Eigen::Vector3f* points_base, std::size_t count);
+  void reset() { has_previous_ = false; }
+
+ private:
+  bool refine(const Eigen::Vector4f& plane, Eigen::Vector4f& out, std::size_t& inliers) const;
+
+  GroundParams params_;
+  bool has_previous_ = false;
+  Eigen::Vector4f previous_ = Eigen::Vector4f(0.f, 0.f, 1.f, 0.f);
+  std::vector<Eigen::Vector3f> candidates_;
+  std::vector<Eigen::Vector3f> sample_;
+  std::uint64_t rng_state_ = 0x9E3779B97F4A7C15ull;
+};
+
+/// The plain PCL call: SACSegmentation, SACMODEL_PERPENDICULAR_PLANE about +z, RANSAC, optimised coefficients.
+class PclGround {
+ public:
+  explicit PclGround(const GroundParams& params);
+  ~PclGround();
+  PclGround(PclGround&&) noexcept;
+  PclGround& operator=(PclGround&&) noexcept;
+  /// `inlier_mask` is resized to `count` and set to 1 for the plane's inliers.
+  GroundFit fit(const Eigen::Vector3f* points_base, std::size_t count, std::vector<std::uint8_t>& inlier_mask);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// What the blur stage used and estimated.
+struct BlurResult {
+  double sigma_along_m = 0.0;
+  double sigma_across_m = 0.0;
+  double track_width_m = 0.0;
+  double cone_spacing_m = 0.0;
+  bool measured = false;
+};
+
+/// Track width and cone spacing from cone-sized blobs of the occupancy grid (cells, lidar-relative).
+struct TrackEstimate {
+  bool width_valid = false;
+  bool spacing_valid = false;
+  double width_m = 0.0;
+  double spacing_m = 0.0;
+};
+
+/// Gaussian blur of the occupancy grid into 0..100 costs; with auto-tuning, the sigmas follow the track.
+class CostBlur {
+ public:
+  CostBlur(const BlurParams& params, int rows, int cols, double resolution_m, int lidar_row, int lidar_col);
+  ~CostBlur();
+  CostBlur(CostBlur&&) noexcept;
+  CostBlur& operator=(CostBlur&&) noexcept;
+  /// occupancy: rows*cols 0/1; occupied: the indices (row * cols + col) of its occupied cells; cost_out: rows*cols.
+  /// fast: auto-tuning and cone normalisation as configured; otherwise the fixed blur of the binary grid.
+  void run(const std::uint8_t* occupancy, const std::vector<std::uint32_t>& occupied, bool fast, std::int8_t* cost_out,
+           BlurResult& result);
+  void reset();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace kart::perception::detail

@@ -1,0 +1,432 @@
+// Perception pipeline on VLP-16-like synthetic clouds with known truth.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "kart/perception/pipeline.hpp"
+#include "synthetic_scene.hpp"
+
+namespace kart::perception {
+namespace {
+
+using synthetic::Scene;
+using synthetic::SceneSpec;
+using synthetic::Truth;
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+const Eigen::Isometry3d kTBaseLidar = Eigen::Translation3d(0.6, 0.0, 0.75) * Eigen::Isometry3d::Identity();
+
+PerceptionParams defaults_from_profile() {
+  return load_perception_file(std::string(KART_SOURCE_DIR) + "/profiles/kart/perception.yaml");
+}
+
+PerceptionParams with_mode(Mode mode) {
+  PerceptionParams p = defaults_from_profile();
+  p.mode = mode;
+  return p;
+}
+
+struct Metrics {
+  double obstacle_precision = 0, obstacle_recall = 0, ground_precision = 0, ground_recall = 0;
+  std::size_t obstacles = 0, grounds = 0;
+};
+
+// Over the points inside the grid's footprint; cone returns below the don't-care height are left out.
+Metrics evaluate(const Scene& scene, const Pipeline& pipe, double half_extent_m) {
+  const auto& labels = pipe.labels();
+  EXPECT_EQ(labels.size(), scene.cloud_lidar.points.size());
+  std::size_t tp_o = 0, fp_o = 0, fn_o = 0, tp_g = 0, fp_g = 0, fn_g = 0;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    const auto& q = scene.cloud_lidar.points[i];
+    if (std::abs(q.x) > half_extent_m || std::abs(q.y) > half_extent_m) continue;
+    const Truth t = scene.truth[i];
+    if (t == Truth::cone_base || t == Truth::surround) continue;
+    const bool pred_o = labels[i] == PointLabel::obstacle, pred_g = labels[i] == PointLabel::ground;
+    const bool true_o = t == Truth::cone;
+    if (true_o) {
+      tp_o += pred_o;
+      fn_o += !pred_o;
+      fp_g += pred_g;
+    } else {
+      tp_g += pred_g;
+      fn_g += !pred_g;
+      fp_o += pred_o;
+    }
+  }
+  Metrics m;
+  m.obstacles = tp_o + fn_o;
+  m.grounds = tp_g + fn_g;
+  m.obstacle_precision = tp_o + fp_o ? double(tp_o) / double(tp_o + fp_o) : 0.0;
+  m.obstacle_recall = tp_o + fn_o ? double(tp_o) / double(tp_o + fn_o) : 0.0;
+  m.ground_precision = tp_g + fp_g ? double(tp_g) / double(tp_g + fp_g) : 0.0;
+  m.ground_recall = tp_g + fn_g ? double(tp_g) / double(tp_g + fn_g) : 0.0;
+  return m;
+}
+
+SceneSpec kart_straight(std::uint64_t seed) {
+  SceneSpec s;
+  s.cones = synthetic::straight_track(6.0, 2.0, -9.0, 11.0, false);
+  s.seed = seed;
+  return s;
+}
+
+// Max cost within +-half_band_m laterally of (x, y).
+int max_cost_near(const CostGrid& g, double x, double y, double half_band_m) {
+  const int row = g.row_of(x);
+  int best = -1;
+  for (double dy = -half_band_m; dy <= half_band_m + 1e-9; dy += g.resolution_m) {
+    const int col = g.col_of(y + dy);
+    if (g.inside(row, col)) best = std::max(best, static_cast<int>(g.at(row, col)));
+  }
+  return best;
+}
+
+// The wall along each edge: every point of the segments joining consecutive cones of a side that the LiDAR saw
+// (>= 2 returns; cones under the lowest beam next to the kart are not seen) has cost >= 90 within 0.3 m.
+// Returns the number of segments checked.
+int expect_continuous_walls(const CostGrid& g, const std::vector<synthetic::Cone>& cones, const std::vector<int>& hits,
+                            const std::string& what) {
+  int segments = 0;
+  for (double side : {1.0, -1.0}) {
+    std::vector<std::size_t> idx;
+    for (std::size_t i = 0; i < cones.size(); ++i)
+      if (cones[i].y_m * side > 0 && hits[i] >= 2 && std::abs(cones[i].x_m - 0.6) < 9.5 && std::abs(cones[i].y_m) < 9.5)
+        idx.push_back(i);
+    std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return cones[a].x_m < cones[b].x_m; });
+    for (std::size_t k = 1; k < idx.size(); ++k) {
+      const auto& a = cones[idx[k - 1]];
+      const auto& b = cones[idx[k]];
+      const double len = std::hypot(b.x_m - a.x_m, b.y_m - a.y_m);
+      if (len > 8.0) continue;  // a cone missing in between (occluded): not a wall the LiDAR could see
+      ++segments;
+      int least = 100;
+      double at = 0;
+      for (double t = 0; t <= 1.0; t += 0.05 / len) {
+        const int c = max_cost_near(g, a.x_m + t * (b.x_m - a.x_m), a.y_m + t * (b.y_m - a.y_m), 0.3);
+        if (c < least) {
+          least = c;
+          at = t;
+        }
+      }
+      EXPECT_GE(least, 90) << what << ": wall gap between cones (" << a.x_m << ", " << a.y_m << ") and (" << b.x_m
+                           << ", " << b.y_m << ") at t " << at;
+    }
+  }
+  return segments;
+}
+
+// The valley bottom in the row holding x, searched between y_lo and y_hi: the middle of the lowest-cost run.
+double valley_y(const CostGrid& g, double x, double y_lo, double y_hi) {
+  const int row = g.row_of(x);
+  const int c0 = g.col_of(y_hi), c1 = g.col_of(y_lo);  // columns grow to the right (-y)
+  int least = std::numeric_limits<int>::max();
+  for (int c = c0; c <= c1; ++c) least = std::min(least, static_cast<int>(g.at(row, c)));
+  // Middle of the run of least cost closest to the middle of the window.
+  double best_y = 0, best_dist = 1e9;
+  for (int c = c0; c <= c1; ++c) {
+    if (g.at(row, c) != least) continue;
+    int e = c;
+    while (e + 1 <= c1 && g.at(row, e + 1) == least) ++e;
+    const double y = 0.5 * (g.cell_y_m(c) + g.cell_y_m(e));
+    const double dist = std::abs(y - 0.5 * (y_lo + y_hi));
+    if (dist < best_dist) {
+      best_dist = dist;
+      best_y = y;
+    }
+    c = e;
+  }
+  return best_y;
+}
+
+class GroundSegmentation : public ::testing::TestWithParam<std::tuple<Mode, double, double, bool>> {};
+
+TEST_P(GroundSegmentation, PrecisionAndRecallAtLeast98Percent) {
+  const auto [mode, slope_deg, slope_dir_deg, fs] = GetParam();
+  Pipeline pipe(with_mode(mode), kTBaseLidar);
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    SceneSpec s;
+    s.cones = fs ? synthetic::straight_track(3.0, 5.0, -9.0, 11.0, true) : synthetic::straight_track(6.0, 2.0, -9.0, 11.0, false);
+    s.slope_rad = slope_deg * kDeg;
+    s.slope_direction_rad = slope_dir_deg * kDeg;
+    s.seed = seed;
+    const Scene scene = synthetic::render(s);
+    ASSERT_GT(scene.cloud_lidar.points.size(), 25000u);
+    CostGrid grid;
+    FrameStats stats;
+    ASSERT_TRUE(pipe.process(scene.cloud_lidar, grid, stats)) << stats.reason;
+    const Metrics m = evaluate(scene, pipe, 10.0);
+    SCOPED_TRACE("mode " + std::string(to_string(mode)) + " slope " + std::to_string(slope_deg) + " seed " +
+                 std::to_string(seed) + " obstacles " + std::to_string(m.obstacles) + " ground " +
+                 std::to_string(m.grounds));
+    EXPECT_GT(m.obstacles, fs ? 60u : 300u);
+    EXPECT_GE(m.obstacle_precision, 0.98);
+    EXPECT_GE(m.obstacle_recall, 0.98);
+    EXPECT_GE(m.ground_precision, 0.98);
+    EXPECT_GE(m.ground_recall, 0.98);
+    // The plane: the LiDAR 0.75 m above it (measured vertically in base, so along the normal on a slope).
+    EXPECT_NEAR(stats.lidar_height_m, 0.75 * std::cos(slope_deg * kDeg) - 0.6 * std::sin(slope_deg * kDeg) *
+                                                                              std::cos(slope_dir_deg * kDeg),
+                0.02);
+    EXPECT_NEAR(stats.plane_tilt_rad, slope_deg * kDeg, 0.3 * kDeg);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    FlatAndSloped, GroundSegmentation,
+    ::testing::Values(std::make_tuple(Mode::fast, 0.0, 0.0, false), std::make_tuple(Mode::paper, 0.0, 0.0, false),
+                      std::make_tuple(Mode::fast, 4.0, 0.0, false), std::make_tuple(Mode::paper, 4.0, 0.0, false),
+                      std::make_tuple(Mode::fast, 3.0, 120.0, false), std::make_tuple(Mode::paper, 3.0, 120.0, false),
+                      std::make_tuple(Mode::fast, 3.0, 45.0, true), std::make_tuple(Mode::paper, 3.0, 45.0, true)));
+
+TEST(PerceptionGrid, LidarSitsAtTheCentreCellAndStampsCarryThrough) {
+  Pipeline pipe(PerceptionParams{}, kTBaseLidar);
+  const Scene scene = synthetic::render(kart_straight(7));
+  CostGrid grid;
+  FrameStats stats;
+  ASSERT_TRUE(pipe.process(scene.cloud_lidar, grid, stats));
+  EXPECT_EQ(grid.rows, 200);
+  EXPECT_EQ(grid.cols, 200);
+  EXPECT_EQ(grid.row_of(0.6), grid.rows / 2);
+  EXPECT_EQ(grid.col_of(0.0), grid.cols / 2);
+  EXPECT_NEAR(grid.cell_x_m(grid.rows / 2), 0.6, 1e-9);
+  EXPECT_NEAR(grid.cell_y_m(grid.cols / 2), 0.0, 1e-9);
+  EXPECT_EQ(grid.stamp_ns, scene.cloud_lidar.stamp_ns);
+  EXPECT_EQ(grid.seq, scene.cloud_lidar.seq);
+  EXPECT_EQ(grid.quality, GridQuality::ok);
+  EXPECT_GT(stats.total_ns, 0);
+  EXPECT_EQ(stats.total_ns >= stats.crop_ns + stats.ground_ns + stats.flatten_ns + stats.blur_ns, true);
+  for (const auto& q : pipe.non_ground_base().points) EXPECT_GT(q.z, 0.04f);
+  EXPECT_EQ(pipe.non_ground_base().points.size(), stats.obstacle_points);
+  EXPECT_EQ(pipe.non_ground_base().frame_id, "base");
+}
+
+TEST(PerceptionGrid, EveryConeInRangeAppears) {
+  for (Mode mode : {Mode::fast, Mode::paper}) {
+    Pipeline pipe(with_mode(mode), kTBaseLidar);
+    SceneSpec s = kart_straight(11);
+    // Add cones off the track at assorted ranges and bearings.
+    for (int k = 0; k < 12; ++k) s.cones.push_back({0.6 + 8.5 * std::cos(0.5 * k + 0.3), 8.5 * std::sin(0.5 * k + 0.3)});
+    const Scene scene = synthetic::render(s);
+    CostGrid grid;
+    FrameStats stats;
+    ASSERT_TRUE(pipe.process(scene.cloud_lidar, grid, stats));
+    int checked = 0;
+    for (std::size_t c = 0; c < s.cones.size(); ++c) {
+      const auto& cone = s.cones[c];
+      if (std::abs(cone.x_m - 0.6) > 9.7 || std::abs(cone.y_m) > 9.7 || scene.hits_per_cone[c] < 2) continue;
+      ++checked;
+      // An occupied cell within the cone's footprint, and lethal cost at the cone.
+      bool occupied = false;
+      for (int dr = -3; dr <= 3; ++dr)
+        for (int dc = -3; dc <= 3; ++dc) {
+          const int r = grid.row_of(cone.x_m) + dr, col = grid.col_of(cone.y_m) + dc;
+          if (grid.inside(r, col)) occupied |= pipe.occupancy()[static_cast<std::size_t>(r) * grid.cols + col] != 0;
+        }
+      EXPECT_TRUE(occupied) << "cone " << c << " at " << cone.x_m << ", " << cone.y_m;
+      EXPECT_GE(max_cost_near(grid, cone.x_m, cone.y_m, 0.2), 95) << "cone " << c;
+    }
+    EXPECT_GT(checked, 25);
+  }
+}
+
+TEST(PerceptionGrid, DefaultConfigJoinsConesTwoMetresApartIntoAContinuousWall) {
+  Pipeline pipe(defaults_from_profile(), kTBaseLidar);
+  CostGrid grid;
+  FrameStats stats;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const Scene scene = synthetic::render(kart_straight(seed));
+    ASSERT_TRUE(pipe.process(scene.cloud_lidar, grid, stats));
+    EXPECT_GE(expect_continuous_walls(grid, kart_straight(seed).cones, scene.hits_per_cone, "kart"), 14);
+  }
+  // And the middle of the track stays well below the walls.
+  for (double x = 0.6 - 8.0; x <= 0.6 + 8.0; x += 0.1) EXPECT_LE(grid.at(grid.row_of(x), grid.col_of(0.0)), 60) << x;
+}
+
+struct ValleyCase {
+  const char* name;
+  double radius_m;  // 0: straight
+  Mode mode;
+};
+
+class CostValley : public ::testing::TestWithParam<ValleyCase> {};
+
+TEST_P(CostValley, MinimumWithinThirtyCentimetresOfTheCentreline) {
+  const ValleyCase vc = GetParam();
+  Pipeline pipe(with_mode(vc.mode), kTBaseLidar);
+  CostGrid grid;
+  FrameStats stats;
+  const double w = 6.0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    SceneSpec s;
+    s.cones = vc.radius_m == 0.0 ? synthetic::straight_track(w, 2.0, -9.0, 11.0, false)
+                                 : synthetic::arc_track(vc.radius_m, w, 2.0, -8.0, 16.0, false);
+    s.seed = seed;
+    ASSERT_TRUE(pipe.process(synthetic::render(s).cloud_lidar, grid, stats)) << stats.reason;
+  }
+  for (double x = 0.6 + 1.0; x <= 0.6 + 6.0; x += 0.5) {
+    const double yc = vc.radius_m == 0.0 ? 0.0 : synthetic::arc_centre_y(vc.radius_m, x);
+    const double y = valley_y(grid, x, yc - w / 2 + 0.6, yc + w / 2 - 0.6);
+    EXPECT_NEAR(y, yc, 0.3) << vc.name << " x " << x;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(StraightAndCurved, CostValley,
+                         ::testing::Values(ValleyCase{"straight", 0.0, Mode::fast},
+                                           ValleyCase{"straight_paper", 0.0, Mode::paper},
+                                           ValleyCase{"left_r15", 15.0, Mode::fast},
+                                           ValleyCase{"right_r12", -12.0, Mode::fast},
+                                           ValleyCase{"left_r15_paper", 15.0, Mode::paper}),
+                         [](const auto& test_info) { return std::string(test_info.param.name); });
+
+struct TrackCase {
+  const char* name;
+  double width_m, spacing_m;
+  bool fs;
+};
+
+class AutoTunedBlur : public ::testing::TestWithParam<TrackCase> {};
+
+TEST_P(AutoTunedBlur, EstimatesTheTrackAndGivesWallsAndACentredValley) {
+  const TrackCase tc = GetParam();
+  Pipeline pipe(defaults_from_profile(), kTBaseLidar);
+  CostGrid grid;
+  FrameStats stats;
+  SceneSpec s;
+  // Cones at -7.5, -2.5, 2.5, 7.5 m for FS: four per side in view (one next to the kart would be under the beams).
+  s.cones = synthetic::straight_track(tc.width_m, tc.spacing_m, tc.fs ? -7.5 : -9.0, 11.0, tc.fs);
+  Scene scene;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    s.seed = seed;
+    scene = synthetic::render(s);
+    ASSERT_TRUE(pipe.process(scene.cloud_lidar, grid, stats)) << stats.reason;
+  }
+  EXPECT_NEAR(stats.track_width_m, tc.width_m, 0.15 * tc.width_m);
+  EXPECT_NEAR(stats.cone_spacing_m, tc.spacing_m, 0.15 * tc.spacing_m);
+  EXPECT_GE(stats.sigma_along_m, tc.spacing_m / 2.5 - 0.05);
+  EXPECT_LE(stats.sigma_across_m, tc.width_m / 4.0);
+  EXPECT_GE(expect_continuous_walls(grid, s.cones, scene.hits_per_cone, tc.name), tc.fs ? 6 : 16);
+  for (double x = 0.6 + 1.0; x <= 0.6 + 6.0; x += 0.5) {
+    const double y = valley_y(grid, x, -tc.width_m / 2 + 0.4, tc.width_m / 2 - 0.4);
+    EXPECT_NEAR(y, 0.0, 0.3) << tc.name << " x " << x;
+    EXPECT_LT(grid.at(grid.row_of(x), grid.col_of(y)), 80) << tc.name << " x " << x;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(FormulaStudentAndKart, AutoTunedBlur,
+                         ::testing::Values(TrackCase{"fs_3m_5m", 3.0, 5.0, true},
+                                           TrackCase{"kart_6m_2m", 6.0, 2.0, false}),
+                         [](const auto& test_info) { return std::string(test_info.param.name); });
+
+TEST(AutoTunedBlur, FixedPaperBlurLeavesGapsOnAFormulaStudentTrack) {
+  // The reason for tuning: the paper's fixed blur, fine for cones 2 m apart, leaves the 5 m gaps of an FS track open.
+  Pipeline pipe(with_mode(Mode::paper), kTBaseLidar);
+  CostGrid grid;
+  FrameStats stats;
+  SceneSpec s;
+  s.cones = synthetic::straight_track(3.0, 5.0, -9.0, 11.0, true);
+  ASSERT_TRUE(pipe.process(synthetic::render(s).cloud_lidar, grid, stats));
+  int least = 100;
+  for (double x = 0.6 + 1.0; x <= 0.6 + 7.0; x += 0.1) least = std::min(least, max_cost_near(grid, x, 1.5, 0.3));
+  EXPECT_LT(least, 90);
+}
+
+// --- bad input ---
+
+TEST(PerceptionBadInput, EmptyCloudGivesAnEmptyGrid) {
+  Pipeline pipe(PerceptionParams{}, kTBaseLidar);
+  PointCloud cloud;
+  cloud.seq = 42;
+  CostGrid grid;
+  FrameStats stats;
+  EXPECT_FALSE(pipe.process(cloud, grid, stats));
+  EXPECT_EQ(grid.quality, GridQuality::empty);
+  EXPECT_EQ(grid.seq, 42u);
+  ASSERT_EQ(grid.cost.size(), 200u * 200u);
+  EXPECT_TRUE(std::all_of(grid.cost.begin(), grid.cost.end(), [](std::int8_t v) { return v == -1; }));
+  EXPECT_STRNE(stats.reason, "");
+  EXPECT_EQ(pipe.bad_frames(), 1u);
+}
+
+TEST(PerceptionBadInput, AllNanAndAllZeroPointsGiveAnEmptyGrid) {
+  for (float v : {std::numeric_limits<float>::quiet_NaN(), 0.f, std::numeric_limits<float>::infinity()}) {
+    Pipeline pipe(PerceptionParams{}, kTBaseLidar);
+    PointCloud cloud;
+    cloud.points.assign(30000, PointXYZIRT{v, v, v, 0.f, 0, 0.f});
+    CostGrid grid;
+    FrameStats stats;
+    EXPECT_FALSE(pipe.process(cloud, grid, stats));
+    EXPECT_EQ(grid.quality, GridQuality::empty);
+    EXPECT_EQ(stats.valid_points, 0u);
+    EXPECT_NE(std::string(stats.reason).find("no valid points"), std::string::npos);
+  }
+}
+
+TEST(PerceptionBadInput, PartlyNanCloudStillWorks) {
+  Pipeline pipe(PerceptionParams{}, kTBaseLidar);
+  Scene scene = synthetic::render(kart_straight(3));
+  for (std::size_t i = 0; i < scene.cloud_lidar.points.size(); i += 10) scene.cloud_lidar.points[i].x = std::nanf("");
+  CostGrid grid;
+  FrameStats stats;
+  EXPECT_TRUE(pipe.process(scene.cloud_lidar, grid, stats));
+  EXPECT_EQ(pipe.labels()[0], PointLabel::invalid);
+}
+
+TEST(PerceptionBadInput, NoGroundGivesADegradedGrid) {
+  for (Mode mode : {Mode::fast, Mode::paper}) {
+    Pipeline pipe(with_mode(mode), kTBaseLidar);
+    // Only two vertical walls, 3 m to each side, 0.3..2 m high in base.
+    PointCloud cloud;
+    for (int i = 0; i < 20000; ++i) {
+      const float x = -8.f + 16.f * static_cast<float>(i % 200) / 200.f;
+      const float z = 0.3f + 1.7f * static_cast<float>(i / 200) / 100.f - 0.75f;  // lidar frame
+      cloud.points.push_back(PointXYZIRT{x - 0.6f, (i % 2) ? 3.f : -3.f, z, 10.f, 0, 0.f});
+    }
+    CostGrid grid;
+    FrameStats stats;
+    EXPECT_FALSE(pipe.process(cloud, grid, stats));
+    EXPECT_EQ(grid.quality, GridQuality::degraded) << to_string(mode);
+    EXPECT_FALSE(stats.plane_found);
+    EXPECT_NE(std::string(stats.reason).find("no ground plane"), std::string::npos);
+    // The walls are still in the grid (heights above the assumed plane z_base = 0).
+    EXPECT_GE(grid.at(grid.row_of(3.0), grid.col_of(3.0)), 95);
+  }
+}
+
+TEST(PerceptionBadInput, TenMillionPointsAreDecimatedNotFatal) {
+  Pipeline pipe(PerceptionParams{}, kTBaseLidar);
+  const Scene scene = synthetic::render(kart_straight(5));
+  PointCloud big;
+  big.points.reserve(10'000'000);
+  while (big.points.size() < 10'000'000) {
+    const std::size_t take = std::min(scene.cloud_lidar.points.size(), 10'000'000 - big.points.size());
+    big.points.insert(big.points.end(), scene.cloud_lidar.points.begin(), scene.cloud_lidar.points.begin() + take);
+  }
+  CostGrid grid;
+  FrameStats stats;
+  EXPECT_FALSE(pipe.process(big, grid, stats));
+  EXPECT_TRUE(stats.decimated);
+  EXPECT_EQ(grid.quality, GridQuality::degraded);
+  EXPECT_LE(stats.valid_points, pipe.params().max_input_points);
+  EXPECT_TRUE(pipe.labels().empty());
+  EXPECT_TRUE(stats.plane_found);
+  // The track is still seen.
+  EXPECT_GE(max_cost_near(grid, 4.6, 3.0, 0.3), 90);
+}
+
+TEST(PerceptionBadInput, RecoversAfterBadFrames) {
+  Pipeline pipe(PerceptionParams{}, kTBaseLidar);
+  CostGrid grid;
+  FrameStats stats;
+  PointCloud empty;
+  EXPECT_FALSE(pipe.process(empty, grid, stats));
+  EXPECT_TRUE(pipe.process(synthetic::render(kart_straight(2)).cloud_lidar, grid, stats));
+  EXPECT_EQ(grid.quality, GridQuality::ok);
+  EXPECT_STREQ(stats.reason, "");
+}
+
+}  // namespace
+}  // namespace kart::perception
