@@ -1,0 +1,14 @@
+# The driver's CAN side: bus, database, setpoint rate and the command watchdog (see include/kart/can/watchdog.hpp).
+can:
+  bus: "udp://127.0.0.1:47001?listen=47002"   # on the kart: socketcan:can0; the simulator listens on 47001
+  dbc: can/kart.dbc                             # relative to the profiles folder
+  send_rate_hz: 50.0                            # 20 ms frames, what the kart's controllers expect
+  watchdog:
+    timeout_s: 0.15              # longest gap between valid commands (planner at 10 Hz + margin)
+    max_command_age_s: 0.25      # oldest source stamp accepted
+    standstill_speed_mps: 0.05   # measured speed counted as stopped (re-arm)
+    feedback_timeout_s: 0.5      # feedback older than this proves nothing
+    rearm_min_commands: 3        # valid commands in a row before a re-arm is accepted
+    hold_brake_fraction: 0.3     # brake held while latched
+    sequence_modulus: 0          # 0: 32-bit sequences (DDS); 16 for the CAN rolling counter
+    start_armed: false           # start latched: an explicit re-arm starts the run

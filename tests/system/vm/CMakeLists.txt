@@ -1,0 +1,7 @@
+# The SocketCAN system test in a VM (label vm). Added by tests/system/CMakeLists.txt with add_subdirectory(vm).
+if(TARGET kart-can-probe)
+  add_test(NAME vm_socketcan
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vm_test.sh $<TARGET_FILE:kart-can-probe>
+            ${CMAKE_SOURCE_DIR}/profiles/can/kart.dbc ${CMAKE_CURRENT_BINARY_DIR}/vm-work)
+  set_tests_properties(vm_socketcan PROPERTIES LABELS "system;vm" SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
