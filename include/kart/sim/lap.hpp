@@ -1,0 +1,90 @@
+#pragma once
+// Lap evaluation: fed with the kart's pose at each simulation step, it counts laps, cone contacts, excursions
+// from the corridor and the cross-track error against the true centreline.
+#include <cstddef>
+#include <optional>
+#include <vector>
+
+#include "kart/common/types.hpp"
+#include "kart/common/vehicle.hpp"
+#include "kart/sim/track.hpp"
+
+namespace kart::sim {
+
+struct LapEvalParams {
+  double cone_radius_m = 0.15;          ///< radius of a cone's base (a 228 mm FS cone, a bit of margin)
+  double off_track_tolerance_m = 0.5;   ///< the kart's centre may pass a boundary by this much (m)
+  double lap_fraction = 0.8;            ///< share of the length to drive before a start-line crossing counts
+  double standstill_speed_mps = 0.05;   ///< |speed| below this at the end: stopped
+  double speed_sample_spacing_m = 0.25; ///< path and speed are kept every this many metres (plot)
+};
+
+/// One point of the kart's path (the centre of its footprint), for plotting.
+struct PathSample {
+  double t_s = 0.0;
+  double x_m = 0.0;
+  double y_m = 0.0;
+  double speed_mps = 0.0;
+  double distance_m = 0.0;  ///< driven distance up to here
+  int lap = 0;              ///< laps completed when this sample was taken
+};
+
+struct LapSummary {
+  int laps_completed = 0;
+  std::vector<double> lap_times_s;   ///< lap 1 from the first sample, then start line to start line
+  double distance_m = 0.0;           ///< driven distance (footprint centre)
+  double elapsed_s = 0.0;            ///< first to last sample
+  double avg_speed_mps = 0.0;        ///< distance / elapsed
+  int cone_hits = 0;                 ///< distinct cones touched
+  std::vector<std::size_t> hit_cones;  ///< their indices in Track::cones
+  bool off_track = false;
+  double max_off_track_m = 0.0;      ///< deepest excursion past a boundary (0 when always inside)
+  double cross_track_rms_m = 0.0;
+  double cross_track_max_m = 0.0;    ///< largest |cross-track error|
+  bool stopped = false;              ///< at a standstill at the last sample
+  double progress_m = 0.0;           ///< net progress along the centreline from the start
+  std::vector<PathSample> path;
+};
+
+class LapEvaluator {
+ public:
+  /// Keeps a reference to `track`, which must outlive the evaluator.
+  LapEvaluator(const Track& track, const VehicleParams& vehicle, LapEvalParams params = {});
+
+  /// One simulation step: time, T_map_base, speed and steering. Samples with non-increasing time or
+  /// non-finite values are counted and dropped.
+  void add(double t_s, const Pose2& T_map_base, double speed_mps, double steering_rad);
+
+  const LapSummary& summary() const { return summary_; }
+  std::size_t dropped_samples() const { return dropped_; }
+  /// Centre of the footprint for a base pose.
+  Point2 footprint_centre(const Pose2& T_map_base) const;
+
+ private:
+  void check_cones(const Pose2& T_map_base);
+
+  const Track& track_;
+  VehicleParams vehicle_;
+  LapEvalParams params_;
+  LapSummary summary_;
+  std::vector<char> cone_hit_;
+  // Spatial hash of cones: cells of bucket_m.
+  double bucket_m_ = 2.0;
+  double min_x_m_ = 0.0, min_y_m_ = 0.0;
+  int buckets_x_ = 0, buckets_y_ = 0;
+  std::vector<std::vector<std::size_t>> buckets_;
+  bool have_last_ = false;
+  double last_t_s_ = 0.0;
+  Point2 last_centre_;
+  double first_t_s_ = 0.0;
+  double last_lap_t_s_ = 0.0;
+  double last_s_m_ = 0.0;
+  double distance_at_lap_m_ = 0.0;
+  double sum_sq_cte_ = 0.0;
+  std::size_t cte_count_ = 0;
+  double last_path_distance_m_ = -1e9;
+  std::optional<std::size_t> segment_hint_;
+  std::size_t dropped_ = 0;
+};
+
+}  // namespace kart::sim

@@ -1,0 +1,126 @@
+#include "kart/sim/report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+
+namespace kart::sim {
+namespace {
+
+std::string number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+}  // namespace
+
+LatencyStats latency_stats(std::vector<double> latencies_ms) {
+  LatencyStats s;
+  latencies_ms.erase(std::remove_if(latencies_ms.begin(), latencies_ms.end(), [](double v) { return !std::isfinite(v); }),
+                     latencies_ms.end());
+  s.samples = latencies_ms.size();
+  if (latencies_ms.empty()) return s;
+  std::sort(latencies_ms.begin(), latencies_ms.end());
+  // Nearest-rank percentiles.
+  auto rank = [&](double p) {
+    const std::size_t n = latencies_ms.size();
+    std::size_t k = static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(n)));
+    return latencies_ms[std::clamp<std::size_t>(k, 1, n) - 1];
+  };
+  s.p50_ms = rank(50.0);
+  s.p99_ms = rank(99.0);
+  return s;
+}
+
+void fill_from_summary(RunReport& r, const Track& track, const LapSummary& s) {
+  r.has_lap = track.has_lap;
+  r.track_length_m = track.length_m;
+  r.laps_completed = s.laps_completed;
+  r.lap_times_s = s.lap_times_s;
+  r.avg_speed_mps = s.avg_speed_mps;
+  r.cone_hits = s.cone_hits;
+  r.off_track = s.off_track;
+  r.stopped = s.stopped;
+  r.cross_track_rms_m = s.cross_track_rms_m;
+  r.cross_track_max_m = s.cross_track_max_m;
+  r.distance_m = s.distance_m;
+  if (r.track.empty()) r.track = track.name;
+}
+
+std::string json_quote(const std::string& text) {
+  std::string out = "\"";
+  for (unsigned char c : text) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\b': out += "\\b"; break;
+      case '\f': out += "\\f"; break;
+      case '\n': out += "\\n"; break;
+      case '\r': out += "\\r"; break;
+      case '\t': out += "\\t"; break;
+      default:
+        if (c < 0x20 || c == 0x7f) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += static_cast<char>(c);  // UTF-8 passes through
+        }
+    }
+  }
+  out += '"';
+  return out;
+}
+
+std::string to_json(const RunReport& r) {
+  std::string o = "{\n";
+  auto field = [&](const char* key, const std::string& value, bool last = false) {
+    o += "  ";
+    o += json_quote(key);
+    o += ": ";
+    o += value;
+    o += last ? "\n" : ",\n";
+  };
+  auto boolean = [](bool b) { return std::string(b ? "true" : "false"); };
+  field("track", json_quote(r.track));
+  field("mode", json_quote(r.mode));
+  field("lockstep", boolean(r.lockstep));
+  field("has_lap", boolean(r.has_lap));
+  field("track_length_m", number(r.track_length_m));
+  field("laps_requested", std::to_string(r.laps_requested));
+  field("laps_completed", std::to_string(r.laps_completed));
+  std::string laps = "[";
+  for (std::size_t i = 0; i < r.lap_times_s.size(); ++i) laps += (i ? ", " : "") + number(r.lap_times_s[i]);
+  laps += "]";
+  field("lap_times_s", laps);
+  field("avg_speed_mps", number(r.avg_speed_mps));
+  field("cone_hits", std::to_string(r.cone_hits));
+  field("off_track", boolean(r.off_track));
+  field("stopped", boolean(r.stopped));
+  field("cross_track_rms_m", number(r.cross_track_rms_m));
+  field("cross_track_max_m", number(r.cross_track_max_m));
+  field("distance_m", number(r.distance_m));
+  field("sim_time_s", number(r.sim_time_s));
+  field("wall_time_s", number(r.wall_time_s));
+  field("latency_ms", "{\"p50\": " + number(r.latency.p50_ms) + ", \"p99\": " + number(r.latency.p99_ms) +
+                          ", \"samples\": " + std::to_string(r.latency.samples) + "}");
+  field("frames", std::to_string(r.frames));
+  field("frames_dropped", std::to_string(r.frames_dropped));
+  field("result", json_quote(r.result), true);
+  o += "}\n";
+  return o;
+}
+
+void write_report_json(const RunReport& report, const std::string& path) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw std::runtime_error(path + ": cannot open the report for writing");
+  out << to_json(report);
+  out.flush();
+  if (!out) throw std::runtime_error(path + ": cannot write the report");
+}
+
+}  // namespace kart::sim

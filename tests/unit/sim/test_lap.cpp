@@ -1,0 +1,204 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include <unistd.h>
+
+#include "kart/sim/lap.hpp"
+#include "kart/sim/report.hpp"
+#include "kart/sim/track_generator.hpp"
+#include "kart/sim/track_loaders.hpp"
+
+namespace fs = std::filesystem;
+using namespace kart::sim;
+
+namespace {
+
+/// Base pose that puts the footprint centre on the centreline at arc length s.
+kart::Pose2 base_on_centreline(const Track& t, const kart::VehicleParams& v, double s_m, double offset_m = 0.0) {
+  const kart::Pose2 c = t.pose_at(s_m);
+  const double ahead = v.length_m / 2 - v.rear_overhang_m;
+  return {c.x_m - ahead * std::cos(c.yaw_rad) - offset_m * std::sin(c.yaw_rad),
+          c.y_m - ahead * std::sin(c.yaw_rad) + offset_m * std::cos(c.yaw_rad), c.yaw_rad};
+}
+
+}  // namespace
+
+TEST(LapEvaluatorTest, ConstantSpeedAlongTheCentrelineCountsLapsAndTimes) {
+  const Track t = builtin_track();
+  const kart::VehicleParams v;
+  LapEvaluator eval(t, v);
+  const double speed = 6.85, dt = 0.01;
+  const double total_m = 2 * t.length_m + 10.0;
+  double s = 0.0, time = 0.0;
+  for (; s <= total_m; s += speed * dt, time += dt) eval.add(time, base_on_centreline(t, v, s), speed, 0.0);
+  const LapSummary& r = eval.summary();
+  EXPECT_EQ(r.laps_completed, 2);
+  ASSERT_EQ(r.lap_times_s.size(), 2u);
+  for (double lap : r.lap_times_s) EXPECT_NEAR(lap, t.length_m / speed, 0.05);
+  EXPECT_EQ(r.cone_hits, 0);
+  EXPECT_FALSE(r.off_track);
+  EXPECT_LT(r.cross_track_max_m, 0.05);
+  EXPECT_NEAR(r.distance_m, total_m, 0.01 * total_m);
+  EXPECT_NEAR(r.avg_speed_mps, speed, 0.1);
+  EXPECT_FALSE(r.stopped);
+  // Path samples every 0.25 m, rounded up to whole steps of 6.85 cm.
+  EXPECT_GE(r.path.size(), static_cast<std::size_t>(total_m / (0.25 + speed * dt)));
+  EXPECT_LE(r.path.size(), static_cast<std::size_t>(total_m / 0.25) + 1);
+  // Then it stops.
+  eval.add(time + 1.0, base_on_centreline(t, v, s), 0.0, 0.0);
+  EXPECT_TRUE(eval.summary().stopped);
+}
+
+TEST(LapEvaluatorTest, StartingBehindTheLineAndLateralOffsetGiveRightLapAndErrors) {
+  const Track t = builtin_track();
+  const kart::VehicleParams v;
+  LapEvaluator eval(t, v);
+  const double speed = 5.0, dt = 0.02;
+  double time = 0.0;
+  // From 20 m before the start line, 1 m left of the centre: one lap ends 20 m + L later.
+  for (double s = -20.0; s <= t.length_m + 5.0; s += speed * dt, time += dt)
+    eval.add(time, base_on_centreline(t, v, s, 1.0), speed, 0.0);
+  const LapSummary& r = eval.summary();
+  EXPECT_EQ(r.laps_completed, 1);
+  ASSERT_EQ(r.lap_times_s.size(), 1u);
+  EXPECT_NEAR(r.lap_times_s[0], (t.length_m + 20.0) / speed, 0.1);
+  EXPECT_NEAR(r.cross_track_rms_m, 1.0, 0.05);
+  EXPECT_NEAR(r.cross_track_max_m, 1.0, 0.1);
+  EXPECT_FALSE(r.off_track);  // 1 m off centre on a track at least 5 m wide
+}
+
+TEST(LapEvaluatorTest, DrivingThroughAConeCountsItOnce) {
+  const Track t = builtin_track();
+  const kart::VehicleParams v;
+  LapEvaluator eval(t, v);
+  // Pick the left cone nearest to 30 m along the track and drive across the boundary over it, then sit on it.
+  const kart::Pose2 p30 = t.pose_at(30.0);
+  const std::size_t k = *t.nearest_cone(p30.x_m - 3 * std::sin(p30.yaw_rad), p30.y_m + 3 * std::cos(p30.yaw_rad));
+  const Cone cone = t.cones[k];
+  ASSERT_EQ(cone.kind, ConeKind::left);
+  const double yaw = p30.yaw_rad + M_PI / 2;  // towards the left boundary
+  const double ahead = v.length_m / 2 - v.rear_overhang_m;
+  double time = 0.0;
+  for (double d = -3.0; d <= 0.0; d += 0.05, time += 0.01)  // the footprint centre ends on the cone
+    eval.add(time, {cone.x_m + (d - ahead) * std::cos(yaw), cone.y_m + (d - ahead) * std::sin(yaw), yaw}, 2.0, 0.0);
+  for (int i = 0; i < 50; ++i, time += 0.01)
+    eval.add(time, {cone.x_m - ahead * std::cos(yaw), cone.y_m - ahead * std::sin(yaw), yaw}, 0.0, 0.0);
+  const LapSummary& r = eval.summary();
+  EXPECT_EQ(r.cone_hits, 1);  // the neighbours 2 m away along the boundary stay clear of the 1.2 m wide body
+  ASSERT_EQ(r.hit_cones.size(), 1u);
+  EXPECT_EQ(r.hit_cones[0], k);
+  EXPECT_TRUE(r.stopped);
+}
+
+TEST(LapEvaluatorTest, PassingBesideAConeIsNotAHit) {
+  const Track t = builtin_track();
+  kart::VehicleParams v;
+  LapEvalParams params;
+  LapEvaluator eval(t, v, params);
+  const Cone cone = t.cones[10];
+  const double clear = v.width_m / 2 + params.cone_radius_m + 0.05;  // 5 cm of air
+  // Drive along x past the cone with the body 5 cm from its base.
+  double time = 0.0;
+  for (double d = -5.0; d <= 5.0; d += 0.05, time += 0.01) eval.add(time, {cone.x_m + d, cone.y_m - clear, 0.0}, 5.0, 0.0);
+  EXPECT_EQ(std::count(eval.summary().hit_cones.begin(), eval.summary().hit_cones.end(), std::size_t{10}), 0);
+}
+
+TEST(LapEvaluatorTest, BadSamplesAreDroppedAndCounted) {
+  const Track t = builtin_track();
+  LapEvaluator eval(t, kart::VehicleParams{});
+  eval.add(0.0, t.start, 1.0, 0.0);
+  eval.add(0.0, t.start, 1.0, 0.0);  // time does not advance
+  eval.add(0.1, {std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0}, 1.0, 0.0);
+  eval.add(0.2, t.start, std::numeric_limits<double>::infinity(), 0.0);
+  EXPECT_EQ(eval.dropped_samples(), 3u);
+  EXPECT_EQ(eval.summary().path.size(), 1u);
+}
+
+TEST(LapEvaluatorTest, OpenTrackHasNoLapAndRunningPastTheEndIsOffTrack) {
+  std::string csv = "# x_m,y_m,w_tr_right_m,w_tr_left_m\n";
+  for (int i = 0; i <= 30; ++i) csv += std::to_string(2.0 * i) + ",0,2.5,2.5\n";
+  const Track t = load_track_text(csv, TrackFormat::centreline_csv, {}, "straight");
+  ASSERT_FALSE(t.has_lap);
+  kart::VehicleParams v;
+  LapEvaluator eval(t, v);
+  double time = 0.0;
+  for (double x = 0.0; x <= 50.0; x += 0.1, time += 0.02) eval.add(time, {x, 0.0, 0.0}, 5.0, 0.0);
+  EXPECT_FALSE(eval.summary().off_track);
+  for (double x = 50.0; x <= 62.0; x += 0.1, time += 0.02) eval.add(time, {x, 0.0, 0.0}, 5.0, 0.0);
+  EXPECT_EQ(eval.summary().laps_completed, 0);
+  EXPECT_TRUE(eval.summary().off_track);
+  EXPECT_NEAR(eval.summary().progress_m, 60.0, 0.5);
+}
+
+TEST(ReportTest, LatencyPercentilesAreNearestRank) {
+  std::vector<double> v;
+  for (int i = 100; i >= 1; --i) v.push_back(i);
+  const LatencyStats s = latency_stats(v);
+  EXPECT_EQ(s.p50_ms, 50.0);
+  EXPECT_EQ(s.p99_ms, 99.0);
+  EXPECT_EQ(s.samples, 100u);
+  EXPECT_EQ(latency_stats({}).p99_ms, 0.0);
+}
+
+TEST(ReportTest, JsonEscapesStringsAndParsesBack) {
+  RunReport r;
+  r.track = "tracks/\"odd\" name\\with\ttab\nnewline \x01 \xc3\xa9";
+  r.mode = "fast";
+  r.has_lap = true;
+  r.laps_requested = 2;
+  r.laps_completed = 2;
+  r.lap_times_s = {63.4, 63.25};
+  r.avg_speed_mps = 6.85;
+  r.cross_track_rms_m = std::numeric_limits<double>::quiet_NaN();  // becomes null
+  r.latency = latency_stats({1.5, 2.5, 3.5});
+  r.frames = 1268;
+  r.frames_dropped = 3;
+  r.stopped = true;
+  const std::string json = to_json(r);
+  EXPECT_NE(json.find("\"lap_times_s\": [63.4, 63.25]"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"cross_track_rms_m\": null"), std::string::npos) << json;
+  EXPECT_NE(json.find("\\\"odd\\\" name\\\\with\\ttab\\nnewline \\u0001"), std::string::npos) << json;
+
+  const fs::path dir = fs::temp_directory_path() / ("kart_report_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path file = dir / "r.json";
+  write_report_json(r, file.string());
+  EXPECT_THROW(write_report_json(r, (dir / "no" / "such" / "r.json").string()), std::runtime_error);
+  if (std::system("command -v python3 >/dev/null 2>&1") != 0) {
+    fs::remove_all(dir);
+    GTEST_SKIP() << "python3 not found: JSON not parsed by an independent reader";
+  }
+  const std::string check =
+      "python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); "
+      "assert d[\"laps_completed\"]==2 and d[\"lap_times_s\"]==[63.4,63.25] and d[\"has_lap\"] is True "
+      "and d[\"stopped\"] is True and d[\"off_track\"] is False and d[\"cross_track_rms_m\"] is None "
+      "and d[\"latency_ms\"][\"p50\"]==2.5 and d[\"latency_ms\"][\"p99\"]==3.5 and d[\"frames\"]==1268 "
+      "and d[\"frames_dropped\"]==3 and d[\"track\"].endswith(\"\\u00e9\") and \"\\n\" in d[\"track\"], d' " +
+      file.string();
+  EXPECT_EQ(std::system(check.c_str()), 0) << json;
+  fs::remove_all(dir);
+}
+
+TEST(ReportTest, FillFromSummaryCopiesTheLapResults) {
+  const Track t = builtin_track();
+  LapSummary s;
+  s.laps_completed = 3;
+  s.lap_times_s = {1, 2, 3};
+  s.cone_hits = 2;
+  s.off_track = true;
+  s.distance_m = 12.5;
+  RunReport r;
+  fill_from_summary(r, t, s);
+  EXPECT_EQ(r.track, "builtin");
+  EXPECT_TRUE(r.has_lap);
+  EXPECT_EQ(r.laps_completed, 3);
+  EXPECT_EQ(r.cone_hits, 2);
+  EXPECT_TRUE(r.off_track);
+  EXPECT_EQ(r.distance_m, 12.5);
+  EXPECT_EQ(r.lap_times_s.size(), 3u);
+}
