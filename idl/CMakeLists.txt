@@ -16,7 +16,7 @@ kart_generate_idl(TARGET kart_dds_types IDL_ROOT ${CMAKE_CURRENT_SOURCE_DIR} IDL
   ackermann_msgs/msg/AckermannDrive.idl
   ackermann_msgs/msg/AckermannDriveStamped.idl
   kart_msgs/msg/VehicleState.idl
-  kart_msgs/msg/RearmRequest.idl
+  kart_msgs/msg/DriverRequest.idl
   kart_bounded/msg/Header.idl
   kart_bounded/msg/PointCloud2.idl
   kart_bounded/msg/OccupancyGrid.idl)

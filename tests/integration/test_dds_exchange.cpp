@@ -111,7 +111,7 @@ TEST_F(DdsExchange, EveryMessageTypeArrivesIntactOnTheSingleHostProfile) {
       {"rt/kart/planning/goal", 1, 1},
       {"rt/kart/cmd", 1, 1},
       {"rt/kart/vehicle/state", 1, 1},
-      {"rt/kart/driver/rearm", 1, 1},
+      {"rt/kart/driver/request", 1, 1},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(std::string(c.topic) + " size " + std::to_string(c.size));

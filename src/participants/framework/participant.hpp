@@ -84,6 +84,14 @@ class Writer {
     params.related_sample_identity(related);
     return writer_->write(const_cast<T*>(&sample), params);
   }
+  /// Writes a sample and reports the identity Fast DDS gave it (writer GUID and sequence number), which samples
+  /// derived from it downstream name as their related sample identity.
+  bool write_get_identity(const T& sample, eprosima::fastrtps::rtps::SampleIdentity& identity) {
+    eprosima::fastrtps::rtps::WriteParams params;
+    const bool ok = writer_->write(const_cast<T*>(&sample), params);
+    identity = params.sample_identity();
+    return ok;
+  }
   /// Readers currently matched.
   int matched() const { return matched_ ? matched_->load() : 0; }
   /// Waits until at least `n` readers matched; false on timeout.

@@ -5,7 +5,7 @@
 #include "geometry_msgs/msg/PointStampedPubSubTypes.h"
 #include "kart_bounded/msg/OccupancyGridPubSubTypes.h"
 #include "kart_bounded/msg/PointCloud2PubSubTypes.h"
-#include "kart_msgs/msg/RearmRequestPubSubTypes.h"
+#include "kart_msgs/msg/DriverRequestPubSubTypes.h"
 #include "kart_msgs/msg/VehicleStatePubSubTypes.h"
 #include "nav_msgs/msg/OccupancyGridPubSubTypes.h"
 #include "nav_msgs/msg/PathPubSubTypes.h"
@@ -22,7 +22,7 @@ inline constexpr const char* kPath = "rt/kart/planning/path";
 inline constexpr const char* kGoal = "rt/kart/planning/goal";
 inline constexpr const char* kCmd = "rt/kart/cmd";
 inline constexpr const char* kVehicleState = "rt/kart/vehicle/state";
-inline constexpr const char* kRearm = "rt/kart/driver/rearm";
+inline constexpr const char* kDriverRequest = "rt/kart/driver/request";
 }  // namespace topic
 
 namespace type_name {
@@ -32,7 +32,7 @@ inline constexpr const char* kPath = "nav_msgs::msg::dds_::Path_";
 inline constexpr const char* kPointStamped = "geometry_msgs::msg::dds_::PointStamped_";
 inline constexpr const char* kAckermannDriveStamped = "ackermann_msgs::msg::dds_::AckermannDriveStamped_";
 inline constexpr const char* kVehicleState = "kart_msgs::msg::dds_::VehicleState_";
-inline constexpr const char* kRearmRequest = "kart_msgs::msg::dds_::RearmRequest_";
+inline constexpr const char* kDriverRequest = "kart_msgs::msg::dds_::DriverRequest_";
 }  // namespace type_name
 
 namespace profile {
@@ -44,6 +44,8 @@ inline constexpr const char* kCommandWriter = "command_writer";
 inline constexpr const char* kCommandReader = "command_reader";
 inline constexpr const char* kStateWriter = "state_writer";
 inline constexpr const char* kStateReader = "state_reader";
+inline constexpr const char* kRequestWriter = "request_writer";
+inline constexpr const char* kRequestReader = "request_reader";
 }  // namespace profile
 
 // Bounded twins (what the kart's own participants use for the large topics).
@@ -57,6 +59,6 @@ using GoalTraits = TypeTraits<geometry_msgs::msg::PointStamped, geometry_msgs::m
 using CmdTraits =
     TypeTraits<ackermann_msgs::msg::AckermannDriveStamped, ackermann_msgs::msg::AckermannDriveStampedPubSubType>;
 using StateTraits = TypeTraits<kart_msgs::msg::VehicleState, kart_msgs::msg::VehicleStatePubSubType>;
-using RearmTraits = TypeTraits<kart_msgs::msg::RearmRequest, kart_msgs::msg::RearmRequestPubSubType>;
+using RequestTraits = TypeTraits<kart_msgs::msg::DriverRequest, kart_msgs::msg::DriverRequestPubSubType>;
 
 }  // namespace kart::dds

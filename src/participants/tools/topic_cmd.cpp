@@ -97,9 +97,9 @@ std::size_t digest_of(Digest& d, const kart_msgs::msg::VehicleState& m) {
   d.pod(m.feedback_received()); d.pod(m.source_seq());
   return 1;
 }
-std::size_t digest_of(Digest& d, const kart_msgs::msg::RearmRequest& m) {
+std::size_t digest_of(Digest& d, const kart_msgs::msg::DriverRequest& m) {
   header(d, m.header());
-  d.pod(m.trip_count()); d.str(m.requested_by());
+  d.pod(m.kind()); d.pod(m.trip_count()); d.str(m.requested_by()); d.str(m.reason());
   return 1;
 }
 std::size_t digest_of(Digest& d, const kart_bounded::msg::PointCloud2& m) { return digest_cloud(d, m); }
@@ -176,10 +176,12 @@ void fill(kart_msgs::msg::VehicleState& m, int i, std::size_t) {
   m.trip_count(static_cast<std::uint32_t>(i));
   m.source_seq(static_cast<std::uint32_t>(1000 + i));
 }
-void fill(kart_msgs::msg::RearmRequest& m, int i, std::size_t) {
+void fill(kart_msgs::msg::DriverRequest& m, int i, std::size_t) {
   m.header().stamp(to_time(test_stamp(i)));
+  m.kind(static_cast<std::uint8_t>(1 + i % 2));
   m.trip_count(static_cast<std::uint32_t>(i));
   m.requested_by("kart topic pub");
+  m.reason("test sample");
 }
 
 struct Options {
@@ -286,8 +288,8 @@ int run(const Options& o) {
     return go(CmdTraits{}, type_name::kAckermannDriveStamped, profile::kCommandWriter, profile::kCommandReader);
   if (t == topic::kVehicleState)
     return go(StateTraits{}, type_name::kVehicleState, profile::kStateWriter, profile::kStateReader);
-  if (t == topic::kRearm)
-    return go(RearmTraits{}, type_name::kRearmRequest, profile::kCommandWriter, profile::kCommandReader);
+  if (t == topic::kDriverRequest)
+    return go(RequestTraits{}, type_name::kDriverRequest, profile::kRequestWriter, profile::kRequestReader);
   throw cli::UsageError("unknown topic '" + t + "' (kart topic list shows the topics)");
 }
 
@@ -295,7 +297,7 @@ const std::map<std::string, std::string> kTopics = {
     {topic::kPoints, type_name::kPointCloud2},       {topic::kPointsNonGround, type_name::kPointCloud2},
     {topic::kCostmap, type_name::kOccupancyGrid},    {topic::kPath, type_name::kPath},
     {topic::kGoal, type_name::kPointStamped},        {topic::kCmd, type_name::kAckermannDriveStamped},
-    {topic::kVehicleState, type_name::kVehicleState}, {topic::kRearm, type_name::kRearmRequest},
+    {topic::kVehicleState, type_name::kVehicleState}, {topic::kDriverRequest, type_name::kDriverRequest},
 };
 
 }  // namespace

@@ -1,0 +1,31 @@
+# The simulator (kart sim): timing, the simulated VLP-16, the kart model, the ground, lap evaluation, generated tracks.
+sim:
+  lockstep_latency_s: 0.015     # modelled LiDAR-to-actuator pipeline latency in lockstep (real runs measure ~few ms)
+  lockstep_wait_s: 1.0          # wall time to wait for a revolution's command before counting it dropped
+  startup_wait_s: 90.0          # wall time for the stack to come up and arm the kart
+  feedback_period_s: 0.02       # CAN feedback every 20 ms of sim time
+  step_s: 0.005                 # model and evaluation step
+  max_sim_time_s: 900.0
+  standstill_end_s: 3.0         # a kart stopped this long after moving ends the run
+  open_track_end_margin_m: 2.0
+  cone_shape: auto              # auto: kart cones on built-in and generated tracks, FS cones on track files
+  auto_arm: true                # act as the operator: re-arm the kart when it stands latched
+  lidar:
+    rpm: 600.0
+    range_noise_sigma_m: 0.02
+    dropout_probability: 0.01
+    seed: 1
+  ground:
+    height_m: 0.0
+    slope_x_deg: 0.0
+    slope_y_deg: 0.0
+  lap:
+    cone_radius_m: 0.15
+    off_track_tolerance_m: 0.5
+  generator:
+    length_m: 434.2
+    min_width_m: 4.0
+    max_width_m: 7.0
+    min_radius_m: 5.0
+    cone_spacing_m: 3.0
+    hairpins: 2

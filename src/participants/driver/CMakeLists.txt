@@ -1,0 +1,4 @@
+if(TARGET kart_lidar AND TARGET kart_can)
+  set(kart_participant_sources ${kart_participant_sources} ${CMAKE_CURRENT_SOURCE_DIR}/driver_cmd.cpp PARENT_SCOPE)
+  set(kart_participant_libs ${kart_participant_libs} kart_lidar kart_can PARENT_SCOPE)
+endif()

@@ -1,0 +1,428 @@
+// `kart driver`: the driver participant, with two halves in one process, each optional.
+//  LiDAR side: VLP-16 packets from UDP (or a pcap replay) -> revolutions -> rt/kart/lidar/points (frame `lidar`;
+//    the extrinsic T_base_lidar is not applied here: it lives in the vehicle config that perception reads, so the
+//    published cloud is what the sensor measured and a recorded cloud stays valid when the mount is re-measured).
+//  Kart side: rt/kart/cmd -> watchdog -> setpoints on CAN at a fixed rate (and at once when a command arrives);
+//    CAN feedback -> rt/kart/vehicle/state. Requests on rt/kart/driver/request stop or re-arm the kart.
+// The watchdog is an application timer (not DDS liveliness): no fresh command within its timeout, a command that
+// is too old or out of sequence, or a stop request brakes the kart to a standstill and latches there until an
+// explicit re-arm.
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+
+#include "command.hpp"
+#include "framework/convert.hpp"
+#include "framework/shutdown.hpp"
+#include "framework/topics.hpp"
+#include "kart/can/bus.hpp"
+#include "kart/can/codec.hpp"
+#include "kart/can/watchdog.hpp"
+#include "kart/common/clock.hpp"
+#include "kart/common/log.hpp"
+#include "kart/common/vehicle.hpp"
+#include "kart/lidar/params.hpp"
+#include "kart/lidar/revolution.hpp"
+#include "kart/lidar/sources.hpp"
+#include "latency.hpp"
+
+namespace kart::driver_participant {
+namespace {
+using eprosima::fastrtps::rtps::SampleIdentity;
+constexpr const char* kLog = "driver";
+
+struct Options {
+  std::string vehicle;
+  std::string lidar_config;
+  std::string can_config;
+  std::string lidar_bind;  // ADDR:PORT, overrides the lidar config
+  std::string can_uri;     // overrides the can config
+  bool no_lidar = false;
+  bool no_can = false;
+  double watchdog_timeout_s = -1.0;  // overrides of the config (lockstep simulation)
+  double max_command_age_s = -1.0;
+  dds::DdsOptions dds;
+};
+
+void split_host_port(const std::string& s, std::string& host, int& port) {
+  const auto colon = s.rfind(':');
+  if (colon == std::string::npos) throw cli::UsageError("expected ADDRESS:PORT, got '" + s + "'");
+  host = s.substr(0, colon);
+  try {
+    port = std::stoi(s.substr(colon + 1));
+  } catch (const std::exception&) {
+    throw cli::UsageError("bad port in '" + s + "'");
+  }
+  if (port <= 0 || port > 65535) throw cli::UsageError("port out of range in '" + s + "'");
+}
+
+std::uint8_t stop_state_of(can::WatchdogState s) {
+  switch (s) {
+    case can::WatchdogState::armed: return 0;
+    case can::WatchdogState::tripped: return 1;
+    case can::WatchdogState::latched: return 2;
+  }
+  return 2;
+}
+
+// --- LiDAR side ------------------------------------------------------------------------------------------
+
+class LidarSide {
+ public:
+  LidarSide(const lidar::LidarParams& params, dds::Participant& participant, LatencyTracker& latency)
+      : params_(params),
+        receiver_(params.udp_address, params.udp_port, params.rcvbuf_bytes),
+        builder_(params),
+        latency_(latency) {
+    writer_ = participant.make_writer<dds::CloudTraits>(dds::topic::kPoints, dds::type_name::kPointCloud2,
+                                                        dds::profile::kLargeWriter);
+    KART_LOG_INFO(kLog, "LiDAR: %s on %s:%d (receive buffer %d of %d bytes), cut at %.1f deg, range %.2f..%.1f m",
+                  params.model.c_str(), params.udp_address.c_str(), receiver_.port(), receiver_.rcvbuf_granted_bytes(),
+                  receiver_.rcvbuf_requested_bytes(), params.cut_azimuth_deg, params.min_range_m, params.max_range_m);
+  }
+  eprosima::fastrtps::rtps::GUID_t writer_guid() const { return writer_.guid(); }
+
+  void run() {
+    while (!dds::Shutdown::requested()) {
+      auto d = receiver_.receive(std::chrono::milliseconds(100));
+      if (!d) continue;
+      // Every datagram goes to the builder: it counts and drops what is not a VLP-16 packet.
+      if (builder_.add_packet(d->payload, d->host_receive_ns, cloud_)) publish();
+    }
+    log_stats("stopping");
+  }
+
+ private:
+  void publish() {
+    dds::to_msg(cloud_, msg_);
+    eprosima::fastrtps::rtps::SampleIdentity id;
+    if (!writer_.write_get_identity(msg_, id)) {
+      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "point cloud write failed");
+      return;
+    }
+    latency_.on_cloud(static_cast<std::uint32_t>(id.sequence_number().to64long()), cloud_.stamp_ns);
+    ++published_;
+    const std::int64_t now = clock::mono_ns();
+    if (now - last_report_ns_ > 5'000'000'000LL) {
+      last_report_ns_ = now;
+      log_stats("running");
+    }
+  }
+  void log_stats(const char* what) {
+    const auto& s = builder_.stats();
+    KART_LOG_INFO(kLog, "LiDAR %s: %llu clouds published (last %zu points); packets %llu ok, %llu bad; UDP %llu "
+                  "datagrams, %llu oversize",
+                  what, static_cast<unsigned long long>(published_), cloud_.points.size(),
+                  static_cast<unsigned long long>(s.data_packets), static_cast<unsigned long long>(s.bad_total()),
+                  static_cast<unsigned long long>(receiver_.stats().datagrams),
+                  static_cast<unsigned long long>(receiver_.stats().oversize));
+  }
+
+  lidar::LidarParams params_;
+  lidar::UdpReceiver receiver_;
+  lidar::RevolutionBuilder builder_;
+  LatencyTracker& latency_;
+  dds::Writer<kart_bounded::msg::PointCloud2> writer_;
+  PointCloud cloud_;
+  kart_bounded::msg::PointCloud2 msg_;
+  std::uint64_t published_ = 0;
+  std::int64_t last_report_ns_ = 0;
+};
+
+// --- Kart side -------------------------------------------------------------------------------------------
+
+class KartSide {
+ public:
+  KartSide(const can::CanParams& params, const VehicleParams& vehicle, const std::string& dbc_path,
+           dds::Participant& participant, LatencyTracker& latency)
+      : params_(params),
+        vehicle_(vehicle),
+        bus_(can::open_bus(params.bus)),
+        codec_(can::make_codec(vehicle, dbc_path)),
+        watchdog_(params.watchdog, vehicle),
+        latency_(latency) {
+    state_writer_ = participant.make_writer<dds::StateTraits>(dds::topic::kVehicleState, dds::type_name::kVehicleState,
+                                                              dds::profile::kStateWriter);
+    KART_LOG_INFO(kLog, "CAN: %s, codec %s, %.0f Hz, watchdog %.3f s (commands older than %.3f s rejected), %s",
+                  params.bus.c_str(), codec_->name(), params.send_rate_hz, params.watchdog.timeout_s,
+                  params.watchdog.max_command_age_s,
+                  params.watchdog.start_armed ? "starts armed" : "starts latched: re-arm to drive");
+  }
+
+  /// Only commands derived from this driver's own clouds are accepted, when the LiDAR side runs here.
+  void expect_source(const eprosima::fastrtps::rtps::GUID_t& cloud_writer) {
+    expect_source_ = true;
+    cloud_writer_ = cloud_writer;
+  }
+
+  void on_command(const ackermann_msgs::msg::AckermannDriveStamped& m, const SampleIdentity& source) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++commands_received_;
+    const std::int64_t now_mono = clock::mono_ns();
+    if (expect_source_ && source.writer_guid() != cloud_writer_) {
+      ++commands_rejected_;
+      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "command rejected: not derived from this driver's clouds");
+      return;
+    }
+    can::CommandArrival a;
+    a.arrival_ns = now_mono;
+    a.command.steering_rad = m.drive().steering_angle();
+    a.command.speed_mps = m.drive().speed();
+    const double accel = m.drive().acceleration();
+    // A stop the planner commands (speed 0 with a deceleration) brakes in proportion to the deceleration.
+    a.command.brake_fraction =
+        (m.drive().speed() <= 0.f && accel < 0.0) ? std::min(1.0, -accel / vehicle_.max_decel_mps2) : 0.0;
+    a.command.mode = can::DriveMode::autonomous;
+    a.command.stop_request = false;
+    const std::uint32_t seq = static_cast<std::uint32_t>(source.sequence_number().to64long());
+    a.command.source_seq = static_cast<std::uint8_t>(seq & 0xFF);
+    a.sequence = seq;
+    const std::int64_t stamp = dds::from_time(m.header().stamp());
+    a.source_age_s = static_cast<double>(clock::wall_ns() - stamp) * 1e-9;
+    const can::Rejection r = watchdog_.on_command(a);
+    if (r != can::Rejection::none) {
+      ++commands_rejected_;
+      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "command %u rejected: %s (age %.3f s)", seq, can::to_string(r),
+                            *a.source_age_s);
+      return;
+    }
+    last_seq_ = seq;
+    have_seq_ = true;
+    pending_send_ = true;
+    cv_.notify_one();
+  }
+
+  void on_request(const kart_msgs::msg::DriverRequest& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const std::int64_t now = clock::mono_ns();
+    if (m.kind() == 1) {
+      KART_LOG_WARN(kLog, "stop requested by %s: %s", m.requested_by().c_str(), m.reason().c_str());
+      watchdog_.estop(now);
+    } else if (m.kind() == 2) {
+      if (m.trip_count() != watchdog_.stats().trips) {
+        KART_LOG_WARN(kLog, "re-arm from %s refused: it names trip %u, the driver has counted %llu",
+                      m.requested_by().c_str(), m.trip_count(),
+                      static_cast<unsigned long long>(watchdog_.stats().trips));
+        return;
+      }
+      const can::RearmResult r = watchdog_.request_rearm(now);
+      KART_LOG_INFO(kLog, "re-arm from %s: %s", m.requested_by().c_str(), can::to_string(r));
+    } else {
+      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "unknown driver request kind %u ignored", m.kind());
+    }
+    pending_send_ = true;
+    cv_.notify_one();
+  }
+
+  void run() {
+    const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / params_.send_rate_hz));
+    auto next = std::chrono::steady_clock::now();
+    std::int64_t last_state_ns = 0;
+    while (!dds::Shutdown::requested()) {
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        // Wake at the next period, when a command arrives, or when the watchdog is due to trip, whichever is
+        // first: a trip must not wait for the 20 ms grid.
+        auto wake = next;
+        const std::int64_t trip_ns = watchdog_.trip_deadline_ns();
+        if (trip_ns > 0) {
+          const auto trip_at = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(trip_ns));
+          if (trip_at < wake) wake = trip_at;
+        }
+        cv_.wait_until(lock, wake, [&] { return pending_send_ || dds::Shutdown::requested(); });
+        const bool periodic = std::chrono::steady_clock::now() >= next;
+        if (periodic) next += period;
+        if (std::chrono::steady_clock::now() > next + 5 * period) next = std::chrono::steady_clock::now() + period;
+        pending_send_ = false;
+        send_setpoint_locked();
+      }
+      drain_feedback();
+      const std::int64_t now = clock::mono_ns();
+      if (now - last_state_ns >= 20'000'000) {  // vehicle state at 50 Hz
+        last_state_ns = now;
+        publish_state();
+      }
+    }
+    // Leave the kart braking: the last frames on the bus are a stop, whatever the VESC's own timeout does.
+    std::lock_guard<std::mutex> lock(mutex_);
+    watchdog_.estop(clock::mono_ns());
+    for (int i = 0; i < 3; ++i) send_setpoint_locked();
+    KART_LOG_INFO(kLog, "CAN stopping: %llu frames sent, %llu commands received, %llu rejected, %llu trips",
+                  static_cast<unsigned long long>(bus_->stats().sent),
+                  static_cast<unsigned long long>(commands_received_),
+                  static_cast<unsigned long long>(commands_rejected_),
+                  static_cast<unsigned long long>(watchdog_.stats().trips));
+  }
+
+ private:
+  void send_setpoint_locked() {
+    const std::int64_t now = clock::mono_ns();
+    const can::WatchdogOutput out = watchdog_.tick(now);
+    if (out.state != last_state_ || out.cause != last_cause_) {
+      if (out.state != can::WatchdogState::armed)
+        KART_LOG_WARN(kLog, "watchdog %s: %s", can::to_string(out.state), can::to_string(out.cause));
+      else
+        KART_LOG_INFO(kLog, "watchdog armed");
+      last_state_ = out.state;
+      last_cause_ = out.cause;
+    }
+    can::DriveCommand sp = out.setpoint;
+    // The frame names the newest command received, also while braking, so a peer can trace and pace on it.
+    if (have_seq_) sp.source_seq = static_cast<std::uint8_t>(last_seq_ & 0xFF);
+    const can::FrameBatch batch = codec_->encode_command(sp);
+    bool ok = true;
+    for (const auto& f : batch) ok = bus_->send(f) && ok;
+    if (!ok) KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "CAN send failed (%s)", bus_->uri().c_str());
+    if (ok && have_seq_ && last_seq_ != last_latency_seq_) {
+      latency_.on_frame(last_seq_);
+      last_latency_seq_ = last_seq_;
+    }
+    last_setpoint_ = sp;
+  }
+
+  void drain_feedback() {
+    for (int i = 0; i < 64; ++i) {
+      auto f = bus_->receive(std::chrono::nanoseconds(0));
+      if (!f) break;
+      if (f->error) {
+        KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "CAN error frame: %s", can::describe_error_frame(*f).c_str());
+        continue;
+      }
+      can::VehicleFeedback fb = feedback_;
+      if (codec_->decode_feedback(*f, fb)) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        feedback_ = fb;
+        ++feedback_received_;
+        watchdog_.on_feedback(fb.speed_mps, clock::mono_ns());
+      }
+    }
+  }
+
+  void publish_state() {
+    kart_msgs::msg::VehicleState s;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      s.header().stamp(dds::to_time(clock::wall_ns()));
+      s.header().frame_id("base");
+      s.speed_mps(static_cast<float>(feedback_.speed_mps));
+      s.steering_angle_rad(static_cast<float>(feedback_.has_steering ? feedback_.steering_rad
+                                                                      : last_setpoint_.steering_rad));
+      s.commanded_speed_mps(static_cast<float>(last_setpoint_.speed_mps));
+      s.commanded_steering_rad(static_cast<float>(last_setpoint_.steering_rad));
+      s.mode(last_state_ == can::WatchdogState::armed ? 1 : 0);
+      s.stop_state(stop_state_of(last_state_));
+      s.stop_cause(last_state_ == can::WatchdogState::armed ? "" : can::to_string(last_cause_));
+      s.trip_count(static_cast<std::uint32_t>(watchdog_.stats().trips));
+      s.commands_received(static_cast<std::uint32_t>(commands_received_));
+      s.commands_rejected(static_cast<std::uint32_t>(commands_rejected_));
+      s.frames_sent(static_cast<std::uint32_t>(bus_->stats().sent));
+      s.feedback_received(static_cast<std::uint32_t>(feedback_received_));
+      s.source_seq(last_seq_);
+    }
+    state_writer_.write(s);
+  }
+
+  can::CanParams params_;
+  VehicleParams vehicle_;
+  std::unique_ptr<can::Bus> bus_;
+  std::unique_ptr<can::VehicleCodec> codec_;
+  can::Watchdog watchdog_;
+  LatencyTracker& latency_;
+  dds::Writer<kart_msgs::msg::VehicleState> state_writer_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool pending_send_ = false;
+  bool expect_source_ = false;
+  eprosima::fastrtps::rtps::GUID_t cloud_writer_;
+  bool have_seq_ = false;
+  std::uint32_t last_seq_ = 0;
+  std::uint32_t last_latency_seq_ = 0xFFFFFFFF;
+  can::DriveCommand last_setpoint_;
+  can::VehicleFeedback feedback_;
+  can::WatchdogState last_state_ = can::WatchdogState::latched;
+  can::TripCause last_cause_ = can::TripCause::startup;
+  std::uint64_t commands_received_ = 0, commands_rejected_ = 0, feedback_received_ = 0;
+};
+
+int run(const Options& o) {
+  if (o.no_lidar && o.no_can) throw cli::UsageError("--no-lidar and --no-can together leave nothing to run");
+  dds::Shutdown::install();
+  const std::string dir = dds::profiles_dir() + "/kart/";
+  const VehicleParams vehicle = load_vehicle_file(o.vehicle.empty() ? dir + "vehicle.yaml" : o.vehicle);
+  lidar::LidarParams lidar_params;
+  if (!o.no_lidar) {
+    lidar_params = lidar::load_lidar_file(o.lidar_config.empty() ? dir + "lidar.yaml" : o.lidar_config);
+    if (!o.lidar_bind.empty()) split_host_port(o.lidar_bind, lidar_params.udp_address, lidar_params.udp_port);
+    lidar_params.validate();
+  }
+  can::CanParams can_params;
+  std::string dbc_path;
+  if (!o.no_can) {
+    const std::string file = o.can_config.empty() ? dir + "can.yaml" : o.can_config;
+    config::Reader root = config::Reader::from_file(file);
+    config::Reader c = root.child("can");
+    can_params = can::load_can_params(c);
+    root.finish();
+    if (!o.can_uri.empty()) can_params.bus = o.can_uri;
+    if (o.watchdog_timeout_s > 0) can_params.watchdog.timeout_s = o.watchdog_timeout_s;
+    if (o.max_command_age_s > 0) can_params.watchdog.max_command_age_s = o.max_command_age_s;
+    can_params.validate();
+    dbc_path = can_params.dbc.empty() || can_params.dbc[0] == '/' ? can_params.dbc : dds::profiles_dir() + "/" + can_params.dbc;
+  }
+
+  dds::Participant participant(o.dds, "kart_driver");
+  LatencyTracker latency;
+  std::unique_ptr<LidarSide> lidar_side;
+  std::unique_ptr<KartSide> kart_side;
+  if (!o.no_lidar) lidar_side = std::make_unique<LidarSide>(lidar_params, participant, latency);
+  if (!o.no_can) {
+    kart_side = std::make_unique<KartSide>(can_params, vehicle, dbc_path, participant, latency);
+    if (lidar_side) kart_side->expect_source(lidar_side->writer_guid());
+  }
+  dds::ReaderHandle cmd_reader, request_reader;
+  if (kart_side) {
+    cmd_reader = participant.make_reader<dds::CmdTraits>(
+        dds::topic::kCmd, dds::type_name::kAckermannDriveStamped, dds::profile::kCommandReader,
+        [&](const ackermann_msgs::msg::AckermannDriveStamped& m, const eprosima::fastdds::dds::SampleInfo& info) {
+          kart_side->on_command(m, info.related_sample_identity);
+        });
+    request_reader = participant.make_reader<dds::RequestTraits>(
+        dds::topic::kDriverRequest, dds::type_name::kDriverRequest, dds::profile::kRequestReader,
+        [&](const kart_msgs::msg::DriverRequest& m, const eprosima::fastdds::dds::SampleInfo&) {
+          kart_side->on_request(m);
+        });
+  }
+  std::thread lidar_thread;
+  if (lidar_side) lidar_thread = std::thread([&] { lidar_side->run(); });
+  if (kart_side) kart_side->run();
+  else
+    while (!dds::Shutdown::wait_for(std::chrono::milliseconds(200))) {
+    }
+  if (lidar_thread.joinable()) lidar_thread.join();
+  latency.log_summary();
+  return 0;
+}
+
+}  // namespace
+}  // namespace kart::driver_participant
+
+KART_REGISTER_COMMAND(kart::cli::CommandSpec{
+    "driver", "driver participant: LiDAR in, CAN out, vehicle state",
+    [](CLI::App& sub) -> kart::cli::Runner {
+      auto o = std::make_shared<kart::driver_participant::Options>();
+      sub.add_option("--vehicle", o->vehicle, "vehicle parameters (default profiles/kart/vehicle.yaml)");
+      sub.add_option("--lidar-config", o->lidar_config, "LiDAR parameters (default profiles/kart/lidar.yaml)");
+      sub.add_option("--can-config", o->can_config, "CAN parameters (default profiles/kart/can.yaml)");
+      sub.add_option("--lidar-bind", o->lidar_bind, "ADDRESS:PORT to receive VLP-16 packets on (overrides the config)");
+      sub.add_option("--can", o->can_uri, "CAN bus URI: socketcan:can0 or udp://HOST:PORT[?listen=PORT]");
+      sub.add_flag("--no-lidar", o->no_lidar, "run only the kart side");
+      sub.add_option("--watchdog-timeout-s", o->watchdog_timeout_s,
+                     "override the watchdog timeout (lockstep simulation, where wall-clock gaps do not move the kart)");
+      sub.add_option("--max-command-age-s", o->max_command_age_s, "override the oldest command accepted");
+      sub.add_flag("--no-can", o->no_can, "run only the LiDAR side");
+      kart::dds::add_dds_options(sub, o->dds);
+      return [o]() -> int { return kart::driver_participant::run(*o); };
+    }});

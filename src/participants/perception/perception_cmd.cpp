@@ -1,0 +1,168 @@
+// `kart perception`: the perception participant. Reads rt/kart/lidar/points, runs the core pipeline (ground
+// removal, occupancy grid, cost blur) and writes rt/kart/perception/costmap, carrying the source cloud's stamp and
+// sequence. Only the newest cloud is processed: one that arrives while a frame is being processed replaces the
+// waiting one (a late frame is dropped, not queued), and a cloud older than --max-cloud-age-s is dropped.
+#include <atomic>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+
+#include "command.hpp"
+#include "framework/convert.hpp"
+#include "framework/shutdown.hpp"
+#include "framework/topics.hpp"
+#include "kart/common/clock.hpp"
+#include "kart/common/log.hpp"
+#include "kart/common/vehicle.hpp"
+#include "kart/perception/pipeline.hpp"
+
+namespace kart::perception_participant {
+namespace {
+using eprosima::fastrtps::rtps::SampleIdentity;
+constexpr const char* kLog = "perception";
+
+struct Options {
+  std::string vehicle;
+  std::string config;
+  std::string mode;  // empty: from the config
+  double max_cloud_age_s = 0.5;
+  bool publish_nonground = false;
+  dds::DdsOptions dds;
+};
+
+// One waiting cloud, replaced by a newer one: the worker always takes the newest.
+struct Mailbox {
+  std::mutex mutex;
+  std::condition_variable cv;
+  kart_bounded::msg::PointCloud2 pending;
+  SampleIdentity pending_id;
+  bool full = false;
+  std::uint64_t replaced = 0;
+};
+
+int run(const Options& o) {
+  dds::Shutdown::install();
+  const std::string dir = dds::profiles_dir() + "/kart/";
+  const VehicleParams vehicle = load_vehicle_file(o.vehicle.empty() ? dir + "vehicle.yaml" : o.vehicle);
+  perception::PerceptionParams params =
+      perception::load_perception_file(o.config.empty() ? dir + "perception.yaml" : o.config);
+  if (o.mode == "paper") params.mode = perception::Mode::paper;
+  if (o.mode == "fast") params.mode = perception::Mode::fast;
+  params.validate();
+  KART_LOG_INFO(kLog, "config: %s", perception::describe(params).c_str());
+  perception::Pipeline pipeline(params, vehicle.T_base_lidar);
+
+  dds::Participant participant(o.dds, "kart_perception");
+  auto grid_writer = participant.make_writer<dds::GridTraits>(dds::topic::kCostmap, dds::type_name::kOccupancyGrid,
+                                                              dds::profile::kLargeWriter);
+  dds::Writer<kart_bounded::msg::PointCloud2> nonground_writer;
+  if (o.publish_nonground)
+    nonground_writer = participant.make_writer<dds::CloudTraits>(dds::topic::kPointsNonGround,
+                                                                 dds::type_name::kPointCloud2,
+                                                                 dds::profile::kLargeWriter);
+  Mailbox box;
+  auto reader = participant.make_reader<dds::CloudTraits>(
+      dds::topic::kPoints, dds::type_name::kPointCloud2, dds::profile::kLargeReader,
+      [&](const kart_bounded::msg::PointCloud2& msg, const eprosima::fastdds::dds::SampleInfo& info) {
+        {
+          std::lock_guard<std::mutex> lock(box.mutex);
+          if (box.full) ++box.replaced;
+          box.pending = msg;  // copies into the same buffers each time: no allocation once grown
+          box.pending_id = info.sample_identity;
+          box.full = true;
+        }
+        box.cv.notify_one();
+      });
+
+  kart_bounded::msg::PointCloud2 msg;
+  SampleIdentity id;
+  PointCloud cloud;
+  CostGrid grid;
+  perception::FrameStats stats;
+  kart_bounded::msg::OccupancyGrid grid_msg;
+  kart_bounded::msg::PointCloud2 nonground_msg;
+  std::uint64_t frames = 0, bad_layout = 0, too_old = 0, degraded = 0;
+  std::int64_t last_report_ns = clock::mono_ns();
+  while (!dds::Shutdown::requested()) {
+    {
+      std::unique_lock<std::mutex> lock(box.mutex);
+      if (!box.cv.wait_for(lock, std::chrono::milliseconds(100), [&] { return box.full; })) {
+        continue;  // "no data this cycle" is not an error; the loop re-checks for shutdown
+      }
+      std::swap(msg, box.pending);
+      id = box.pending_id;
+      box.full = false;
+    }
+    const char* reason = "";
+    if (!dds::from_msg(msg, cloud, &reason)) {
+      ++bad_layout;
+      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "cloud %lld dropped: %s",
+                            static_cast<long long>(id.sequence_number().to64long()), reason);
+      continue;
+    }
+    const double age_s = static_cast<double>(clock::wall_ns() - cloud.stamp_ns) * 1e-9;
+    if (age_s > o.max_cloud_age_s || age_s < -o.max_cloud_age_s) {
+      ++too_old;
+      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "cloud %lld dropped: stamped %.3f s from now (limit %.3f s)",
+                            static_cast<long long>(id.sequence_number().to64long()), age_s, o.max_cloud_age_s);
+      continue;
+    }
+    cloud.seq = static_cast<std::uint32_t>(id.sequence_number().to64long());
+    pipeline.process(cloud, grid, stats);
+    grid.stamp_ns = cloud.stamp_ns;
+    grid.seq = cloud.seq;
+    if (grid.quality != GridQuality::ok) {
+      // A grid the planner must not trust is sent with every cell unknown: the planner stops on it.
+      ++degraded;
+      std::fill(grid.cost.begin(), grid.cost.end(), static_cast<std::int8_t>(-1));
+      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "cloud %u: grid %s: %s", cloud.seq,
+                            grid.quality == GridQuality::empty ? "empty" : "degraded", stats.reason);
+    }
+    dds::to_msg(grid, grid_msg);
+    grid_writer.write(grid_msg, id);
+    if (nonground_writer) {
+      dds::to_msg(pipeline.non_ground_base(), nonground_msg);
+      nonground_writer.write(nonground_msg, id);
+    }
+    ++frames;
+    const std::int64_t now = clock::mono_ns();
+    if (now - last_report_ns > 5'000'000'000LL) {
+      last_report_ns = now;
+      std::uint64_t replaced;
+      {
+        std::lock_guard<std::mutex> lock(box.mutex);
+        replaced = box.replaced;
+      }
+      KART_LOG_INFO(kLog,
+                    "%llu frames, last %.2f ms (ground %.2f, blur %.2f), %zu points, sigma %.2f/%.2f m; dropped: "
+                    "%llu late, %llu old, %llu bad layout; %llu degraded",
+                    static_cast<unsigned long long>(frames), stats.total_ns * 1e-6, stats.ground_ns * 1e-6,
+                    stats.blur_ns * 1e-6, stats.input_points, stats.sigma_along_m, stats.sigma_across_m,
+                    static_cast<unsigned long long>(replaced), static_cast<unsigned long long>(too_old),
+                    static_cast<unsigned long long>(bad_layout), static_cast<unsigned long long>(degraded));
+    }
+  }
+  KART_LOG_INFO(kLog, "stopping after %llu frames (%llu late frames dropped)", static_cast<unsigned long long>(frames),
+                static_cast<unsigned long long>(box.replaced));
+  (void)reader;
+  return 0;
+}
+
+}  // namespace
+}  // namespace kart::perception_participant
+
+KART_REGISTER_COMMAND(kart::cli::CommandSpec{
+    "perception", "perception participant: cloud in, cost grid out",
+    [](CLI::App& sub) -> kart::cli::Runner {
+      auto o = std::make_shared<kart::perception_participant::Options>();
+      sub.add_option("--vehicle", o->vehicle, "vehicle parameters (default profiles/kart/vehicle.yaml)");
+      sub.add_option("--config", o->config, "perception parameters (default profiles/kart/perception.yaml)");
+      sub.add_option("--mode", o->mode, "override the config's mode: paper or fast")
+          ->check(CLI::IsMember({"paper", "fast"}));
+      sub.add_option("--max-cloud-age-s", o->max_cloud_age_s, "drop clouds stamped longer ago than this")
+          ->capture_default_str();
+      sub.add_flag("--publish-nonground", o->publish_nonground, "also publish the obstacle points on " +
+                                                                    std::string(kart::dds::topic::kPointsNonGround));
+      kart::dds::add_dds_options(sub, o->dds);
+      return [o]() -> int { return kart::perception_participant::run(*o); };
+    }});

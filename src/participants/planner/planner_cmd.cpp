@@ -1,0 +1,166 @@
+// `kart planner`: the planning/control participant. Reads the cost grid and the vehicle state, runs the core
+// planner (expansion planner, pure pursuit, speed policy, dead-end safety) once per grid, and writes rt/kart/cmd
+// (stamped with the source cloud's stamp, and naming the source cloud's sample so the driver can trace it), the
+// path and the goal. It never derives a command from a grid it rejected (malformed, stale, untrusted): those frames
+// are answered with a controlled stop. When it shuts down it asks the driver to stop.
+#include <cmath>
+#include <mutex>
+
+#include "command.hpp"
+#include "framework/convert.hpp"
+#include "framework/shutdown.hpp"
+#include "framework/topics.hpp"
+#include "kart/common/clock.hpp"
+#include "kart/common/log.hpp"
+#include "kart/common/vehicle.hpp"
+#include "kart/planning/planner.hpp"
+
+namespace kart::planner_participant {
+namespace {
+using eprosima::fastrtps::rtps::SampleIdentity;
+constexpr const char* kLog = "planner";
+
+struct Options {
+  std::string vehicle;
+  std::string config;
+  std::string mode;
+  double max_grid_age_s = -1.0;  // override of the config (lockstep simulation)
+  dds::DdsOptions dds;
+};
+
+int run(const Options& o) {
+  dds::Shutdown::install();
+  const std::string dir = dds::profiles_dir() + "/kart/";
+  const VehicleParams vehicle = load_vehicle_file(o.vehicle.empty() ? dir + "vehicle.yaml" : o.vehicle);
+  planning::PlannerParams params =
+      planning::load_planner_file(o.config.empty() ? dir + "planner.yaml" : o.config, vehicle);
+  if (o.mode == "paper") params.speed.mode = control::SpeedMode::paper;
+  if (o.mode == "fast") params.speed.mode = control::SpeedMode::fast;
+  if (o.max_grid_age_s > 0) params.max_grid_age_s = o.max_grid_age_s;
+  params.validate(vehicle);
+  KART_LOG_INFO(kLog, "config: check_width %d cells, max_expansions %d, speed mode %s, max grid age %.3f s",
+                params.expansion.check_width_cells, params.expansion.max_expansions,
+                control::to_string(params.speed.mode), params.max_grid_age_s);
+  planning::Planner planner(params, vehicle);
+
+  dds::Participant participant(o.dds, "kart_planner");
+  auto cmd_writer = participant.make_writer<dds::CmdTraits>(dds::topic::kCmd, dds::type_name::kAckermannDriveStamped,
+                                                            dds::profile::kCommandWriter);
+  auto path_writer =
+      participant.make_writer<dds::PathTraits>(dds::topic::kPath, dds::type_name::kPath, dds::profile::kStateWriter);
+  auto goal_writer = participant.make_writer<dds::GoalTraits>(dds::topic::kGoal, dds::type_name::kPointStamped,
+                                                              dds::profile::kStateWriter);
+  auto request_writer = participant.make_writer<dds::RequestTraits>(
+      dds::topic::kDriverRequest, dds::type_name::kDriverRequest, dds::profile::kRequestWriter);
+
+  std::mutex state_mutex;
+  planning::VehicleStateInput state;
+  state.speed_mps = std::nan("");  // no state yet: the planner stops until the driver reports one
+  auto state_reader = participant.make_reader<dds::StateTraits>(
+      dds::topic::kVehicleState, dds::type_name::kVehicleState, dds::profile::kStateReader,
+      [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
+        std::lock_guard<std::mutex> lock(state_mutex);
+        state.speed_mps = m.speed_mps();
+        state.steering_rad = m.steering_angle_rad();
+        state.stamp_ns = dds::from_time(m.header().stamp());
+      });
+
+  std::mutex plan_mutex;  // the grid callback runs on Fast DDS's thread; keep frames strictly one at a time
+  CostGrid grid;
+  ackermann_msgs::msg::AckermannDriveStamped cmd;
+  nav_msgs::msg::Path path;
+  geometry_msgs::msg::PointStamped goal;
+  std::uint64_t frames = 0, malformed = 0, stops = 0;
+  std::int64_t last_report_ns = clock::mono_ns();
+  auto grid_reader = participant.make_reader<dds::GridTraits>(
+      dds::topic::kCostmap, dds::type_name::kOccupancyGrid, dds::profile::kLargeReader,
+      [&](const kart_bounded::msg::OccupancyGrid& m, const eprosima::fastdds::dds::SampleInfo& info) {
+        std::lock_guard<std::mutex> lock(plan_mutex);
+        const SampleIdentity source = info.related_sample_identity;
+        const char* reason = "";
+        if (!dds::from_msg(m, grid, &reason)) {
+          // A grid whose sizes or geometry are wrong: the planner gets an empty grid of no cells and stops.
+          ++malformed;
+          KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "grid rejected: %s", reason);
+          grid.rows = grid.cols = 0;
+          grid.cost.clear();
+          grid.quality = GridQuality::empty;
+          grid.stamp_ns = dds::from_time(m.header().stamp());
+        }
+        grid.seq = static_cast<std::uint32_t>(source.sequence_number().to64long());
+        planning::VehicleStateInput s;
+        {
+          std::lock_guard<std::mutex> state_lock(state_mutex);
+          s = state;
+        }
+        const std::int64_t now_ns = clock::wall_ns();
+        const planning::PlanOutput& out = planner.step(grid, s, now_ns);
+        ++frames;
+        stops += out.stop ? 1 : 0;
+        cmd.header().stamp(dds::to_time(grid.stamp_ns));  // the source cloud's stamp
+        cmd.header().frame_id("base");
+        cmd.drive().steering_angle(static_cast<float>(out.steering_rad));
+        cmd.drive().speed(static_cast<float>(out.speed_mps));
+        cmd.drive().acceleration(static_cast<float>(out.accel_mps2));
+        cmd.drive().steering_angle_velocity(0.f);
+        cmd.drive().jerk(0.f);
+        cmd_writer.write(cmd, source);
+        if (out.stop)
+          KART_LOG_RATE_LIMITED(log::Level::info, kLog, "frame %u: stopping: %s %s", grid.seq, out.stop_reason_text,
+                                out.stop_detail.data());
+        if (out.has_path) {
+          path.header().stamp(dds::to_time(grid.stamp_ns));
+          path.header().frame_id("base");
+          path.poses().resize(out.path_base.size());
+          for (std::size_t i = 0; i < out.path_base.size(); ++i) {
+            auto& p = path.poses()[i];
+            p.header() = path.header();
+            p.pose().position().x(out.path_base[i].x_m);
+            p.pose().position().y(out.path_base[i].y_m);
+            p.pose().orientation().w(1.0);
+          }
+          path_writer.write(path, source);
+          goal.header() = path.header();
+          goal.point().x(out.goal_base.x_m);
+          goal.point().y(out.goal_base.y_m);
+          goal_writer.write(goal, source);
+        }
+        const std::int64_t mono = clock::mono_ns();
+        if (mono - last_report_ns > 5'000'000'000LL) {
+          last_report_ns = mono;
+          KART_LOG_INFO(kLog, "%llu frames, %llu answered with a stop, %llu malformed; last: %.2f m/s, %.3f rad",
+                        static_cast<unsigned long long>(frames), static_cast<unsigned long long>(stops),
+                        static_cast<unsigned long long>(malformed), out.speed_mps, out.steering_rad);
+        }
+      });
+
+  while (!dds::Shutdown::wait_for(std::chrono::milliseconds(200))) {
+  }
+  // Going away: tell the driver to brake now rather than let its watchdog notice the silence.
+  kart_msgs::msg::DriverRequest stop;
+  stop.header().stamp(dds::to_time(clock::wall_ns()));
+  stop.kind(1);  // STOP
+  stop.requested_by("kart_planner");
+  stop.reason("planner shutting down");
+  request_writer.write(stop);
+  KART_LOG_INFO(kLog, "stopping after %llu frames; asked the driver to stop", static_cast<unsigned long long>(frames));
+  (void)grid_reader;
+  (void)state_reader;
+  return 0;
+}
+
+}  // namespace
+}  // namespace kart::planner_participant
+
+KART_REGISTER_COMMAND(kart::cli::CommandSpec{
+    "planner", "planning/control participant: cost grid in, drive command out",
+    [](CLI::App& sub) -> kart::cli::Runner {
+      auto o = std::make_shared<kart::planner_participant::Options>();
+      sub.add_option("--vehicle", o->vehicle, "vehicle parameters (default profiles/kart/vehicle.yaml)");
+      sub.add_option("--config", o->config, "planner parameters (default profiles/kart/planner.yaml)");
+      sub.add_option("--mode", o->mode, "speed policy, overriding the config: paper or fast")
+          ->check(CLI::IsMember({"paper", "fast"}));
+      sub.add_option("--max-grid-age-s", o->max_grid_age_s, "override the oldest grid a command may come from");
+      kart::dds::add_dds_options(sub, o->dds);
+      return [o]() -> int { return kart::planner_participant::run(*o); };
+    }});

@@ -1,0 +1,295 @@
+// `kart sim`: the simulator participant. It plays the VLP-16 (real 1206-byte packets over UDP to the driver) and
+// the kart (real CAN frames over the UDP CAN backend), drives laps of a track, and writes a report and a picture.
+// On DDS it only does what an operator would: it reads the vehicle state and arms the kart (a re-arm request)
+// when it stands latched at a standstill.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "command.hpp"
+#include "framework/convert.hpp"
+#include "framework/shutdown.hpp"
+#include "framework/topics.hpp"
+#include "kart/common/clock.hpp"
+#include "kart/common/log.hpp"
+#include "kart/can/watchdog.hpp"
+#include "kart/lidar/params.hpp"
+#include "kart/sim/pcap_writer.hpp"
+#include "kart/sim/plot.hpp"
+#include "kart/sim/track_generator.hpp"
+#include "kart/sim/track_loaders.hpp"
+#include "sim_session.hpp"
+
+namespace kart::simulation {
+namespace {
+constexpr const char* kLog = "sim";
+
+struct Options {
+  std::string vehicle;
+  std::string config;
+  std::string lidar_config;
+  std::string can_config;
+  std::string track;
+  int laps = 1;
+  bool lockstep = false;
+  std::string mode = "fast";
+  std::string lidar_to = "127.0.0.1:2368";
+  std::string can_bind = "127.0.0.1:47001";
+  std::string report;
+  std::string plot;
+  std::string pcap;
+  double timeout_s = 0.0;
+  bool no_auto_arm = false;
+  dds::DdsOptions dds;
+};
+
+struct SimConfig {
+  SessionParams session;
+  std::string cone_shape = "auto";
+  bool auto_arm = true;
+  sim::TrackGeneratorParams generator;
+  sim::TrackLoadOptions track;
+};
+
+SimConfig load_sim_config(const std::string& path) {
+  config::Reader root = config::Reader::from_file(path);
+  config::Reader r = root.child("sim");
+  SimConfig c;
+  auto& s = c.session;
+  r.get("lockstep_latency_s", s.lockstep_latency_s);
+  r.get("lockstep_wait_s", s.lockstep_wait_s);
+  r.get("startup_wait_s", s.startup_wait_s);
+  r.get("feedback_period_s", s.feedback_period_s);
+  r.get("step_s", s.step_s);
+  r.get("max_sim_time_s", s.max_sim_time_s);
+  r.get("standstill_end_s", s.standstill_end_s);
+  r.get("open_track_end_margin_m", s.open_track_end_margin_m);
+  r.get("cone_shape", c.cone_shape);
+  r.get("auto_arm", c.auto_arm);
+  if (c.cone_shape != "auto" && c.cone_shape != "kart" && c.cone_shape != "fs")
+    r.fail("cone_shape", "must be auto, kart or fs");
+  if (r.has("lidar")) {
+    auto l = r.child("lidar");
+    s.lidar = sim::load_lidar_sim_params(l);
+  }
+  if (r.has("model")) {
+    auto m = r.child("model");
+    s.model = sim::load_kart_model_params(m);
+  }
+  if (r.has("ground")) {
+    auto g = r.child("ground");
+    g.get("height_m", s.ground.height_m);
+    double slope_x_deg = 0.0, slope_y_deg = 0.0;
+    g.get("slope_x_deg", slope_x_deg);
+    g.get("slope_y_deg", slope_y_deg);
+    s.ground.slope_x = std::tan(slope_x_deg * M_PI / 180.0);
+    s.ground.slope_y = std::tan(slope_y_deg * M_PI / 180.0);
+    g.finish();
+  }
+  if (r.has("lap")) {
+    auto l = r.child("lap");
+    l.get("cone_radius_m", s.lap.cone_radius_m);
+    l.get("off_track_tolerance_m", s.lap.off_track_tolerance_m);
+    l.get("lap_fraction", s.lap.lap_fraction);
+    l.finish();
+  }
+  if (r.has("generator")) {
+    auto g = r.child("generator");
+    c.generator = sim::load_track_generator_params(g);
+  }
+  if (r.has("track")) {
+    auto t = r.child("track");
+    t.get("max_cone_gap_m", c.track.max_cone_gap_m);
+    t.get("scale", c.track.scale);
+    t.get("cone_spacing_m", c.track.cone_spacing_m);
+    t.finish();
+    c.track.validate();
+  }
+  r.finish();
+  root.finish();
+  config::require_that(s.step_s > 0 && s.step_s <= 0.02, path, "sim.step_s", "must be in (0, 0.02] s");
+  config::require_that(s.lockstep_latency_s >= 0 && s.lockstep_latency_s < 0.5, path, "sim.lockstep_latency_s",
+                       "must be in [0, 0.5) s");
+  return c;
+}
+
+sim::Track load_track(const std::string& spec, const SimConfig& c, bool& kart_cones) {
+  if (spec.empty()) {
+    kart_cones = true;
+    return sim::builtin_track();
+  }
+  if (spec.rfind("generated:", 0) == 0) {
+    kart_cones = true;
+    std::uint64_t seed = 0;
+    try {
+      seed = std::stoull(spec.substr(10));
+    } catch (const std::exception&) {
+      throw cli::UsageError("--track generated:SEED needs a number, got '" + spec + "'");
+    }
+    sim::Track t = sim::generate_track(c.generator, seed);
+    t.name = spec;
+    return t;
+  }
+  kart_cones = false;  // the shared layouts are Formula Student tracks with small cones
+  sim::Track t = sim::load_track_file(spec, c.track);
+  if (t.name.empty()) t.name = std::filesystem::path(spec).filename().string();
+  return t;
+}
+
+class UdpSender {
+ public:
+  explicit UdpSender(const std::string& host_port) {
+    const auto colon = host_port.rfind(':');
+    if (colon == std::string::npos) throw cli::UsageError("--lidar-to needs HOST:PORT, got '" + host_port + "'");
+    to_.sin_family = AF_INET;
+    to_.sin_port = htons(static_cast<std::uint16_t>(std::stoi(host_port.substr(colon + 1))));
+    if (::inet_pton(AF_INET, host_port.substr(0, colon).c_str(), &to_.sin_addr) != 1)
+      throw cli::UsageError("--lidar-to: '" + host_port.substr(0, colon) + "' is not an IPv4 address");
+    fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    if (fd_ < 0) throw std::runtime_error("cannot open a UDP socket");
+    int buf = 4 * 1024 * 1024;
+    ::setsockopt(fd_, SOL_SOCKET, SO_SNDBUF, &buf, sizeof buf);
+  }
+  ~UdpSender() { ::close(fd_); }
+  void send(const std::uint8_t* data, std::size_t size) {
+    if (::sendto(fd_, data, size, 0, reinterpret_cast<const sockaddr*>(&to_), sizeof to_) < 0) ++errors_;
+    else ++sent_;
+  }
+  std::uint64_t sent() const { return sent_; }
+  std::uint64_t errors() const { return errors_; }
+
+ private:
+  int fd_ = -1;
+  sockaddr_in to_{};
+  std::uint64_t sent_ = 0, errors_ = 0;
+};
+
+int run(const Options& o) {
+  dds::Shutdown::install();
+  const std::string dir = dds::profiles_dir() + "/kart/";
+  const VehicleParams vehicle = load_vehicle_file(o.vehicle.empty() ? dir + "vehicle.yaml" : o.vehicle);
+  SimConfig cfg = load_sim_config(o.config.empty() ? dir + "sim.yaml" : o.config);
+  const lidar::LidarParams lidar_params =
+      lidar::load_lidar_file(o.lidar_config.empty() ? dir + "lidar.yaml" : o.lidar_config);
+  cfg.session.lockstep = o.lockstep;
+  cfg.session.laps = o.laps;
+  cfg.session.timeout_wall_s = o.timeout_s;
+  if (o.no_auto_arm) cfg.auto_arm = false;
+
+  bool kart_cones = true;
+  const sim::Track track = load_track(o.track, cfg, kart_cones);
+  cfg.session.use_tall_cones = cfg.cone_shape == "auto" ? kart_cones : cfg.cone_shape == "kart";
+  if (track.min_width_m() < vehicle.width_m + 0.4)
+    throw cli::UsageError("track '" + track.name + "' is " + std::to_string(track.min_width_m()) +
+                          " m wide at its narrowest: a kart " + std::to_string(vehicle.width_m) +
+                          " m wide does not fit");
+  KART_LOG_INFO(kLog, "track %s: %.1f m, %s, %zu cones, width %.2f..%.2f m; %s, %d lap(s), mode %s",
+                track.name.c_str(), track.length_m, track.has_lap ? "closed" : "open (no lap)", track.cones.size(),
+                track.min_width_m(), track.max_width_m(), o.lockstep ? "lockstep" : "real time", o.laps, o.mode.c_str());
+
+  // CAN: the simulator end of the UDP backend; it answers whoever sent the last command (the driver).
+  const std::string can_uri = "udp://127.0.0.1:0?listen=" + o.can_bind;
+  auto bus = can::open_bus(can_uri);
+  config::Reader can_root = config::Reader::from_file(o.can_config.empty() ? dir + "can.yaml" : o.can_config);
+  config::Reader can_reader = can_root.child("can");
+  const can::CanParams can_params = can::load_can_params(can_reader);
+  can_root.finish();
+  const std::string dbc = can_params.dbc[0] == '/' ? can_params.dbc : dds::profiles_dir() + "/" + can_params.dbc;
+  auto codec = can::make_codec(vehicle, dbc);
+
+  UdpSender udp(o.lidar_to);
+  std::unique_ptr<sim::PcapWriter> pcap;
+  if (!o.pcap.empty()) pcap = std::make_unique<sim::PcapWriter>(o.pcap);
+  auto packets = [&](const std::uint8_t* data, std::size_t size, double stamp_s) {
+    udp.send(data, size);
+    if (pcap) pcap->write_udp(std::span<const std::uint8_t>(data, size), stamp_s);
+  };
+
+  // The operator's part on DDS: arm the kart when it stands latched.
+  dds::Participant participant(o.dds, "kart_sim");
+  auto request_writer = participant.make_writer<dds::RequestTraits>(
+      dds::topic::kDriverRequest, dds::type_name::kDriverRequest, dds::profile::kRequestWriter);
+  std::atomic<std::int64_t> rearm_for_trip{-1};
+  std::atomic<std::int64_t> last_rearm_ns{0};
+  std::mutex request_mutex;
+  auto state_reader = participant.make_reader<dds::StateTraits>(
+      dds::topic::kVehicleState, dds::type_name::kVehicleState, dds::profile::kStateReader,
+      [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
+        if (!cfg.auto_arm || m.stop_state() != 2 || std::abs(m.speed_mps()) > 0.05) return;
+        const std::int64_t now = clock::mono_ns();
+        if (now - last_rearm_ns.load() < 300'000'000LL) return;  // one request per 0.3 s while it stays latched
+        last_rearm_ns.store(now);
+        kart_msgs::msg::DriverRequest req;
+        req.header().stamp(dds::to_time(clock::wall_ns()));
+        req.kind(2);  // REARM
+        req.trip_count(m.trip_count());
+        req.requested_by("kart_sim");
+        req.reason("simulated operator: the kart stands latched");
+        std::lock_guard<std::mutex> lock(request_mutex);
+        request_writer.write(req);
+        rearm_for_trip.store(m.trip_count());
+      });
+
+  Session session(cfg.session, vehicle, track, lidar_params.cut_azimuth_deg, std::move(bus), std::move(codec), packets);
+  sim::RunReport report = session.run([] { return dds::Shutdown::requested(); },
+                                      [](const std::string& line) { std::printf("%s\n", line.c_str()); std::fflush(stdout); });
+  report.track = track.name;
+  report.mode = o.mode;
+  if (pcap) pcap->flush();
+
+  if (!o.report.empty()) sim::write_report_json(report, o.report);
+  if (!o.plot.empty()) {
+    sim::PlotOptions po;
+    po.title = track.name + " - " + o.mode + " mode, " + (o.lockstep ? "lockstep" : "real time");
+    sim::write_lap_plot(track, session.summary(), o.plot, po);
+  }
+  std::printf("result: %s\n", report.result.c_str());
+  std::printf("laps: %d of %d", report.laps_completed, o.laps);
+  for (double t : report.lap_times_s) std::printf(" %.2fs", t);
+  std::printf("\navg speed %.2f m/s, distance %.1f m, cone hits %d, off track %s, cross-track rms %.2f m (max %.2f m)\n",
+              report.avg_speed_mps, report.distance_m, report.cone_hits, report.off_track ? "yes" : "no",
+              report.cross_track_rms_m, report.cross_track_max_m);
+  std::printf("latency sensor->command p50 %.2f ms, p99 %.2f ms over %zu frames; %lld frames, %lld dropped; "
+              "sim %.1f s in %.1f s wall\n",
+              report.latency.p50_ms, report.latency.p99_ms, report.latency.samples, report.frames,
+              report.frames_dropped, report.sim_time_s, report.wall_time_s);
+  std::fflush(stdout);
+  (void)state_reader;
+  if (report.result == "completed" || report.result == "stopped" || report.result == "reached the end of the open track")
+    return 0;
+  if (report.result == "sim time limit" || report.result == "wall-clock limit") return 4;
+  return 1;
+}
+
+}  // namespace
+}  // namespace kart::simulation
+
+KART_REGISTER_COMMAND(kart::cli::CommandSpec{
+    "sim", "simulator: LiDAR packets over UDP and the kart over CAN",
+    [](CLI::App& sub) -> kart::cli::Runner {
+      auto o = std::make_shared<kart::simulation::Options>();
+      sub.add_option("--vehicle", o->vehicle, "vehicle parameters (default profiles/kart/vehicle.yaml)");
+      sub.add_option("--config", o->config, "simulator parameters (default profiles/kart/sim.yaml)");
+      sub.add_option("--lidar-config", o->lidar_config, "the driver's LiDAR parameters (for the cut azimuth)");
+      sub.add_option("--can-config", o->can_config, "the driver's CAN parameters (for the database)");
+      sub.add_option("--track", o->track,
+                     "track file (EUFS/FSDS cone CSV, FSSIM YAML, centreline CSV) or generated:SEED; default built-in");
+      sub.add_option("--laps", o->laps, "laps to drive")->capture_default_str()->check(CLI::Range(1, 1000));
+      sub.add_flag("--lockstep", o->lockstep, "wait for the command of each revolution before advancing");
+      sub.add_option("--mode", o->mode, "the planner's mode, for the report")->capture_default_str();
+      sub.add_option("--lidar-to", o->lidar_to, "where the driver listens for VLP-16 packets")->capture_default_str();
+      sub.add_option("--can-bind", o->can_bind, "where the simulated kart listens for CAN frames")->capture_default_str();
+      sub.add_option("--report", o->report, "write the report (JSON) here");
+      sub.add_option("--plot", o->plot, "write the lap picture (PNG) here");
+      sub.add_option("--pcap", o->pcap, "also write the LiDAR packets to this pcap");
+      sub.add_option("--timeout-s", o->timeout_s, "stop after this much wall-clock time");
+      sub.add_flag("--no-auto-arm", o->no_auto_arm, "do not arm the kart (re-arm request) when it stands latched");
+      kart::dds::add_dds_options(sub, o->dds);
+      return [o]() -> int { return kart::simulation::run(*o); };
+    }});

@@ -1,0 +1,237 @@
+#include "sim_session.hpp"
+
+#include <poll.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "kart/common/clock.hpp"
+#include "kart/common/log.hpp"
+
+namespace kart::simulation {
+namespace {
+constexpr const char* kLog = "sim";
+
+std::vector<sim::ConeShape> cone_shapes(const sim::Track& track, bool tall) {
+  std::vector<sim::ConeShape> shapes;
+  shapes.reserve(track.cones.size());
+  for (const auto& c : track.cones)
+    shapes.push_back(tall ? sim::ConeShape::kart_tall(c.x_m, c.y_m) : sim::ConeShape::fs_small(c.x_m, c.y_m));
+  return shapes;
+}
+
+void sleep_until_wall(std::int64_t mono_deadline_ns) {
+  struct timespec ts {static_cast<time_t>(mono_deadline_ns / 1000000000), static_cast<long>(mono_deadline_ns % 1000000000)};
+  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+}  // namespace
+
+Session::Session(const SessionParams& params, const VehicleParams& vehicle, const sim::Track& track,
+                 double cut_azimuth_deg, std::unique_ptr<can::Bus> bus, std::unique_ptr<can::VehicleCodec> codec,
+                 PacketOut packets)
+    : p_(params),
+      vehicle_(vehicle),
+      track_(track),
+      cut_azimuth_deg_(cut_azimuth_deg),
+      bus_(std::move(bus)),
+      codec_(std::move(codec)),
+      packets_(std::move(packets)),
+      model_(vehicle, params.model),
+      lidar_([&] {
+        sim::LidarSimParams lp = params.lidar;
+        // Start the head just past the driver's cut, so that revolution k of the simulator is the driver's cloud k:
+        // its last packet is the one that crosses the cut and completes the cloud.
+        lp.initial_azimuth_deg = std::fmod(cut_azimuth_deg + 0.05, 360.0);
+        return lp;
+      }(), vehicle.T_base_lidar),
+      eval_(track_, vehicle, params.lap) {
+  lidar_.set_ground(p_.ground);
+  const auto shapes = cone_shapes(track_, p_.use_tall_cones);
+  lidar_.set_cones(shapes);
+  model_.reset(track_.start, 0.0, 0.0);
+}
+
+void Session::step_model_to(double t_s) {
+  while (model_.time_s() + 1e-9 < t_s) {
+    const double dt = std::min(p_.step_s, t_s - model_.time_s());
+    model_.step(dt);
+    const auto& s = model_.state();
+    if (armed_) eval_.add(s.time_s, s.pose_map, s.speed_mps, s.steering_rad);
+    if (std::abs(s.speed_mps) > 0.5) moved_ = true;
+    if (moved_ && std::abs(s.speed_mps) < p_.lap.standstill_speed_mps) {
+      if (standstill_since_s_ < 0) standstill_since_s_ = s.time_s;
+    } else {
+      standstill_since_s_ = -1.0;
+    }
+    if (s.time_s - last_feedback_s_ >= p_.feedback_period_s - 1e-9) send_feedback(s.time_s);
+  }
+}
+
+void Session::send_feedback(double t_s) {
+  last_feedback_s_ = t_s;
+  can::VehicleFeedback fb;
+  fb.speed_mps = model_.state().speed_mps;
+  fb.steering_rad = model_.state().steering_rad;
+  fb.has_steering = true;
+  fb.state = can::ControllerState::active;
+  fb.source_seq_echo = last_tag_;
+  for (const auto& f : codec_->encode_feedback(fb)) bus_->send(f);
+}
+
+void Session::receive_frames(double sim_now_s, bool lockstep) {
+  for (;;) {
+    auto f = bus_->receive(std::chrono::nanoseconds(0));
+    if (!f) return;
+    can::DriveCommand cmd;
+    can::CommandCheck check;
+    if (!codec_->decode_command(*f, cmd, check)) {
+      ++bad_frames_;
+      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "CAN frame %s rejected: %s", can::to_cansend_string(*f).c_str(),
+                            can::to_string(check.verdict));
+      continue;
+    }
+    if (!check.complete) continue;
+    sim::ActuatorCommand a;
+    a.steering_rad = cmd.steering_rad;
+    a.speed_mps = cmd.speed_mps;
+    a.brake = cmd.brake_fraction;
+    const double apply_s = lockstep ? sim_now_s + p_.lockstep_latency_s : model_.time_s();
+    model_.command(a, apply_s);
+    ++commands_applied_;
+    if (cmd.mode == can::DriveMode::autonomous && !armed_) {
+      armed_ = true;
+      armed_at_s_ = model_.time_s();
+      KART_LOG_INFO(kLog, "the kart is armed at sim time %.2f s: the lap starts", armed_at_s_);
+    }
+    if (!have_tag_ || cmd.source_seq != last_tag_) {
+      have_tag_ = true;
+      last_tag_ = cmd.source_seq;
+      new_tag_ = true;
+      if (last_revolution_sent_ns_ > 0)
+        latencies_ms_.push_back(static_cast<double>(clock::mono_ns() - last_revolution_sent_ns_) * 1e-6);
+    }
+  }
+}
+
+bool Session::finished(std::string& why) const {
+  const auto& s = eval_.summary();
+  if (armed_ && track_.has_lap && s.laps_completed >= p_.laps) {
+    why = "completed";
+    return true;
+  }
+  if (armed_ && !track_.has_lap && s.progress_m >= track_.length_m - p_.open_track_end_margin_m) {
+    why = "reached the end of the open track";
+    return true;
+  }
+  if (armed_ && standstill_since_s_ >= 0 && model_.time_s() - standstill_since_s_ >= p_.standstill_end_s) {
+    why = "stopped";
+    return true;
+  }
+  if (model_.time_s() >= p_.max_sim_time_s) {
+    why = "sim time limit";
+    return true;
+  }
+  if (p_.timeout_wall_s > 0 && static_cast<double>(clock::mono_ns() - wall_start_ns_) * 1e-9 >= p_.timeout_wall_s) {
+    why = "wall-clock limit";
+    return true;
+  }
+  return false;
+}
+
+sim::RunReport Session::run(const std::function<bool()>& stop,
+                            const std::function<void(const std::string&)>& on_progress) {
+  wall_start_ns_ = clock::mono_ns();
+  const double T = lidar_.revolution_period_s();
+  std::string why;
+  std::int64_t last_progress_ns = wall_start_ns_;
+  auto pose_fn = [this](double t) { return sim::base_pose_on_ground(model_.pose_at(t), p_.ground); };
+  auto sink = [this](const lidar::vlp16::DataPacket& pkt, double stamp_s) {
+    packets_(pkt.data(), pkt.size(), stamp_s);
+  };
+  auto progress = [&] {
+    const std::int64_t now = clock::mono_ns();
+    if (now - last_progress_ns < 1'000'000'000LL) return;
+    last_progress_ns = now;
+    const auto& s = eval_.summary();
+    char line[256];
+    std::snprintf(line, sizeof line, "%s lap %d/%d, %.1f m, %.2f m/s, sim %.1f s, %lld frames (%lld dropped)",
+                  armed_ ? "driving:" : "waiting for the kart to be armed:", std::min(s.laps_completed + 1, p_.laps),
+                  p_.laps, s.distance_m, model_.state().speed_mps, model_.time_s(), static_cast<long long>(frames_),
+                  static_cast<long long>(frames_dropped_));
+    on_progress(line);
+  };
+  bool ended = false;
+  if (p_.lockstep) {
+    for (std::int64_t k = 0; !ended && !stop(); ++k) {
+      const double t0 = k * T, t1 = (k + 1) * T;
+      step_model_to(t1);
+      lidar_.generate(t0, t1, pose_fn, sink);
+      last_revolution_sent_ns_ = clock::mono_ns();
+      ++frames_;
+      // Wait for the command derived from this revolution (startup: until the stack answers at all).
+      new_tag_ = false;
+      const double wait_s = have_tag_ ? p_.lockstep_wait_s : std::min(p_.lockstep_wait_s, 0.5);
+      const std::int64_t deadline = clock::mono_ns() + static_cast<std::int64_t>(wait_s * 1e9);
+      while (!new_tag_ && clock::mono_ns() < deadline && !stop()) {
+        receive_frames(t1, true);
+        if (new_tag_) break;
+        // Wait for the next frame on the bus's descriptor (bounded) rather than spinning.
+        struct pollfd pfd {bus_->fd(), POLLIN, 0};
+        ::poll(&pfd, 1, 5);
+      }
+      if (!new_tag_ && armed_) ++frames_dropped_;
+      if (!armed_ && static_cast<double>(clock::mono_ns() - wall_start_ns_) * 1e-9 > p_.startup_wait_s) {
+        why = "the stack never armed the kart";
+        break;
+      }
+      ended = finished(why);
+      progress();
+    }
+  } else {
+    const double chunk = lidar_.packet_period_s();
+    double t = 0.0;
+    double next_cut = T;
+    while (!ended && !stop()) {
+      const double t_next = t + chunk;
+      step_model_to(t_next);
+      lidar_.generate(t, t_next, pose_fn, sink);
+      if (t_next >= next_cut) {
+        last_revolution_sent_ns_ = clock::mono_ns();
+        ++frames_;
+        if (armed_ && !new_tag_) ++frames_dropped_;
+        new_tag_ = false;
+        next_cut += T;
+      }
+      receive_frames(t_next, false);
+      t = t_next;
+      sleep_until_wall(wall_start_ns_ + static_cast<std::int64_t>(t * 1e9));
+      if (!armed_ && static_cast<double>(clock::mono_ns() - wall_start_ns_) * 1e-9 > p_.startup_wait_s) {
+        why = "the stack never armed the kart";
+        break;
+      }
+      ended = finished(why);
+      progress();
+    }
+  }
+  if (why.empty()) why = "interrupted";
+
+  sim::RunReport r;
+  sim::fill_from_summary(r, track_, eval_.summary());
+  r.lockstep = p_.lockstep;
+  r.laps_requested = p_.laps;
+  r.sim_time_s = model_.time_s();
+  r.wall_time_s = static_cast<double>(clock::mono_ns() - wall_start_ns_) * 1e-9;
+  r.latency = sim::latency_stats(latencies_ms_);
+  r.frames = frames_;
+  r.frames_dropped = frames_dropped_;
+  r.result = why;
+  KART_LOG_INFO(kLog, "%s after %.1f s sim time (%.1f s wall): %llu commands applied, %llu bad CAN frames",
+                why.c_str(), r.sim_time_s, r.wall_time_s, static_cast<unsigned long long>(commands_applied_),
+                static_cast<unsigned long long>(bad_frames_));
+  return r;
+}
+
+}  // namespace kart::simulation

@@ -1,0 +1,176 @@
+// `kart up`: starts the participants as separate processes (driver, perception, planner, and the simulator with
+// --sim), forwards SIGINT/SIGTERM, stops them all cleanly, and says which one died if one does.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "command.hpp"
+#include "framework/participant.hpp"
+#include "framework/shutdown.hpp"
+#include "kart/common/log.hpp"
+#include "supervisor.hpp"
+
+namespace kart::up {
+namespace {
+
+struct Options {
+  bool sim = false;
+  std::string track;
+  int laps = 1;
+  bool lockstep = false;
+  std::string mode = "fast";
+  std::string report;
+  std::string plot;
+  std::string pcap;
+  std::string vehicle;
+  std::string config_dir;
+  double timeout_s = 0.0;
+  std::vector<std::string> sim_extra;
+  dds::DdsOptions dds;
+};
+
+// A free UDP port on 127.0.0.1, found by binding port 0. The port is released before the child binds it; on a
+// single host nothing else is handing out ports in that instant.
+int free_udp_port() {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = 0;
+  socklen_t len = sizeof a;
+  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+    if (fd >= 0) ::close(fd);
+    throw std::runtime_error("cannot find a free UDP port on 127.0.0.1");
+  }
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+std::vector<std::string> dds_args(const dds::DdsOptions& d) {
+  std::vector<std::string> a;
+  if (!d.profiles_file.empty()) a.insert(a.end(), {"--dds-profiles", d.profiles_file});
+  if (d.domain_id >= 0) a.insert(a.end(), {"--domain", std::to_string(d.domain_id)});
+  if (!d.interface_name.empty()) a.insert(a.end(), {"--dds-interface", d.interface_name});
+  if (!d.discovery_server.empty()) a.insert(a.end(), {"--discovery-server", d.discovery_server});
+  if (d.participant_profile != "kart_participant")
+    a.insert(a.end(), {"--dds-participant-profile", d.participant_profile});
+  return a;
+}
+
+std::string self_exe() { return std::filesystem::read_symlink("/proc/self/exe").string(); }
+
+int run(const Options& o) {
+  dds::Shutdown::install();
+  const std::string exe = self_exe();
+  const std::string cfg = o.config_dir.empty() ? dds::profiles_dir() + "/kart" : o.config_dir;
+  const std::string vehicle = o.vehicle.empty() ? cfg + "/vehicle.yaml" : o.vehicle;
+  const auto common = dds_args(o.dds);
+  auto with = [&](std::vector<std::string> a, std::initializer_list<std::string> more) {
+    a.insert(a.end(), more);
+    a.insert(a.end(), common.begin(), common.end());
+    return a;
+  };
+  const std::string lidar_port = std::to_string(o.sim ? free_udp_port() : 2368);
+  const std::string can_port = std::to_string(free_udp_port());
+
+  Supervisor sup;
+  try {
+    // Downstream first, so that nothing the driver publishes at start goes unread.
+    // In lockstep the simulated kart does not move while the stack computes, so wall-clock gaps are no danger:
+    // the age limits are relaxed so that a loaded machine cannot change a lap's result.
+    std::vector<std::string> planner = {exe, "planner", "--vehicle", vehicle, "--config", cfg + "/planner.yaml",
+                                        "--mode", o.mode};
+    std::vector<std::string> perception = {exe, "perception", "--vehicle", vehicle, "--config",
+                                           cfg + "/perception.yaml"};
+    if (o.lockstep) {
+      planner.insert(planner.end(), {"--max-grid-age-s", "2.0"});
+      perception.insert(perception.end(), {"--max-cloud-age-s", "2.0"});
+    }
+    sup.start("planner", with(planner, {}));
+    sup.start("perception", with(perception, {}));
+    std::vector<std::string> driver = {exe,       "driver", "--vehicle", vehicle, "--lidar-config",
+                                       cfg + "/lidar.yaml", "--can-config", cfg + "/can.yaml"};
+    if (o.sim) {
+      driver.insert(driver.end(), {"--lidar-bind", "127.0.0.1:" + lidar_port, "--can", "udp://127.0.0.1:" + can_port});
+    }
+    if (o.lockstep) driver.insert(driver.end(), {"--watchdog-timeout-s", "2.0", "--max-command-age-s", "2.0"});
+    sup.start("driver", with(driver, {}));
+    if (o.sim) {
+      std::vector<std::string> sim = {exe,        "sim",     "--vehicle", vehicle, "--lidar-to",
+                                      "127.0.0.1:" + lidar_port, "--can-bind", "127.0.0.1:" + can_port,
+                                      "--laps",   std::to_string(o.laps)};
+      if (!o.track.empty()) sim.insert(sim.end(), {"--track", o.track});
+      if (o.lockstep) sim.push_back("--lockstep");
+      if (!o.report.empty()) sim.insert(sim.end(), {"--report", o.report});
+      if (!o.plot.empty()) sim.insert(sim.end(), {"--plot", o.plot});
+      if (!o.pcap.empty()) sim.insert(sim.end(), {"--pcap", o.pcap});
+      if (o.timeout_s > 0) sim.insert(sim.end(), {"--timeout-s", std::to_string(o.timeout_s)});
+      sim.insert(sim.end(), {"--mode", o.mode});
+      sim.insert(sim.end(), o.sim_extra.begin(), o.sim_extra.end());
+      sup.start("sim", with(sim, {}));
+    }
+  } catch (const std::exception& e) {
+    sup.stop_all(std::chrono::seconds(3));
+    throw;
+  }
+
+  int code = 0;
+  const auto which = sup.wait_any();
+  if (!which) {
+    const int sig = dds::Shutdown::signal_number();
+    KART_LOG_INFO("up", "stopping all participants (signal %d)", sig);
+    sup.stop_all(std::chrono::seconds(5));
+    code = 128 + (sig ? sig : SIGTERM);
+  } else {
+    const Child& c = sup.children()[*which];
+    const int status = *c.status;
+    if (c.name == "sim" && WIFEXITED(status)) {
+      code = WEXITSTATUS(status);
+      KART_LOG_INFO("up", "the simulator finished (%s); stopping the participants", describe_status(status).c_str());
+    } else {
+      std::fprintf(stderr, "kart up: %s (pid %d) died: %s\n", c.name.c_str(), static_cast<int>(c.pid),
+                   describe_status(status).c_str());
+      code = 1;
+    }
+    sup.stop_all(std::chrono::seconds(5));
+  }
+  for (const auto& c : sup.children()) {
+    if (c.status && c.name != "sim" && !(WIFEXITED(*c.status) && WEXITSTATUS(*c.status) == 0) &&
+        !(WIFSIGNALED(*c.status) && WTERMSIG(*c.status) == SIGTERM) && code == 0) {
+      std::fprintf(stderr, "kart up: %s %s at shutdown\n", c.name.c_str(), describe_status(*c.status).c_str());
+      code = 1;
+    }
+  }
+  return code;
+}
+
+}  // namespace
+}  // namespace kart::up
+
+KART_REGISTER_COMMAND(kart::cli::CommandSpec{
+    "up", "start and supervise the participants (and the simulator with --sim)",
+    [](CLI::App& sub) -> kart::cli::Runner {
+      auto o = std::make_shared<kart::up::Options>();
+      sub.add_flag("--sim", o->sim, "also start the simulator (LiDAR over UDP, the kart over CAN-over-UDP)");
+      sub.add_option("--track", o->track, "track file (EUFS/FSDS CSV, FSSIM YAML, centreline CSV); default: built-in");
+      sub.add_option("--laps", o->laps, "laps to drive before the simulator stops")->capture_default_str()
+          ->check(CLI::Range(1, 1000));
+      sub.add_flag("--lockstep", o->lockstep, "the simulator waits for the command of each revolution");
+      sub.add_option("--mode", o->mode, "speed policy: paper (constant speed) or fast")->capture_default_str()
+          ->check(CLI::IsMember({"paper", "fast"}));
+      sub.add_option("--report", o->report, "write the lap report (JSON) here");
+      sub.add_option("--plot", o->plot, "write the lap picture (PNG) here");
+      sub.add_option("--pcap", o->pcap, "also write the simulated LiDAR packets to this pcap");
+      sub.add_option("--vehicle", o->vehicle, "vehicle parameters (default: profiles/kart/vehicle.yaml)");
+      sub.add_option("--config-dir", o->config_dir, "folder with lidar/perception/planner/can/sim.yaml");
+      sub.add_option("--timeout-s", o->timeout_s, "stop the simulation after this much wall-clock time");
+      sub.add_option("--sim-arg", o->sim_extra, "pass an extra argument to `kart sim` (repeatable)");
+      kart::dds::add_dds_options(sub, o->dds);
+      return [o]() -> int { return kart::up::run(*o); };
+    }});
