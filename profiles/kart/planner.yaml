@@ -33,5 +33,6 @@ planner:
     stop_margin_m: 0.5
     resume_margin_m: 1.0
     resume_clear_frames: 3       # 0.3 s of clear grids at 10 Hz before driving again
+    start_grace_m: 1.0           # a kart grazing a wall's blurred edge in a tight turn is not at a dead end
     max_unknown_fraction: 0.5
     forward_region_half_width_m: 3.0

@@ -51,7 +51,7 @@ struct CostBlur::Impl {
   int rows, cols;
   double resolution_m;
   int lidar_row, lidar_col;
-  cv::Mat occupancy_f, neighbours, coarse, coarse_blurred, blurred;
+  cv::Mat occupancy_f, neighbours, coarse, coarse_blurred, padded, blurred;
   cv::Mat labels, stats, centroids;
   std::array<Cone, kMaxCones> cones{};
   std::array<int, kMaxCones> side{};
@@ -159,8 +159,8 @@ TrackEstimate CostBlur::Impl::estimate(const cv::Mat& occ8) {
 void CostBlur::Impl::blur(const std::vector<std::uint32_t>& occupied, double sigma_along_cells, double sigma_across_cells) {
   // Coarsening factor: keep at least 2.5 cells of sigma on the coarse grid; it must divide the grid.
   const double sigma_min_cells = std::min(sigma_along_cells, sigma_across_cells);
-  int f = std::clamp(static_cast<int>(std::floor(sigma_min_cells / 2.5)), 1, params.max_downsample);
-  while (f > 1 && (rows % f != 0 || cols % f != 0)) --f;
+  // A grid that the factor does not divide is padded to whole coarse cells and cropped back after the blur.
+  const int f = std::clamp(static_cast<int>(std::floor(sigma_min_cells / 2.5)), 1, params.max_downsample);
   if (f == 1) {
     occupancy_f.setTo(0.f);
     for (std::size_t k = 0; k < occupied.size(); ++k) {
@@ -173,7 +173,8 @@ void CostBlur::Impl::blur(const std::vector<std::uint32_t>& occupied, double sig
   const double extra = f * f / 4.0;  // block mean (f^2/12) + linear interpolation (f^2/6), fine cells^2
   const double sx = std::sqrt(std::max(sigma_across_cells * sigma_across_cells - extra, 0.25)) / f;
   const double sy = std::sqrt(std::max(sigma_along_cells * sigma_along_cells - extra, 0.25)) / f;
-  coarse.create(rows / f, cols / f, CV_32F);
+  const int coarse_rows = (rows + f - 1) / f, coarse_cols = (cols + f - 1) / f;
+  coarse.create(coarse_rows, coarse_cols, CV_32F);
   coarse.setTo(0.f);
   const float inv_area = 1.f / static_cast<float>(f * f);
   for (std::size_t k = 0; k < occupied.size(); ++k) {
@@ -181,7 +182,12 @@ void CostBlur::Impl::blur(const std::vector<std::uint32_t>& occupied, double sig
     coarse.ptr<float>(r / f)[c / f] += weights[k] * inv_area;
   }
   cv::GaussianBlur(coarse, coarse_blurred, cv::Size(0, 0), sx, sy, cv::BORDER_CONSTANT);
-  cv::resize(coarse_blurred, blurred, cv::Size(cols, rows), 0, 0, cv::INTER_LINEAR);
+  if (coarse_rows * f == rows && coarse_cols * f == cols) {
+    cv::resize(coarse_blurred, blurred, cv::Size(cols, rows), 0, 0, cv::INTER_LINEAR);
+  } else {
+    cv::resize(coarse_blurred, padded, cv::Size(coarse_cols * f, coarse_rows * f), 0, 0, cv::INTER_LINEAR);
+    padded(cv::Rect(0, 0, cols, rows)).copyTo(blurred);
+  }
 }
 
 CostBlur::CostBlur(const BlurParams& params, int rows, int cols, double resolution_m, int lidar_row, int lidar_col)
@@ -262,6 +268,22 @@ void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_
     std::int8_t* dst = cost_out + static_cast<std::size_t>(r) * m.cols;
     for (int c = 0; c < m.cols; ++c) {
       const float v = std::min(100.f, std::max(0.f, src[c] * gain) + 0.5f);
+      dst[c] = static_cast<std::int8_t>(v);
+    }
+  }
+  if (!fast || p.valley_cost <= 0.0) return;
+  // The valley term: a wide isotropic blur. A cone's weight (1 with normalisation) peaks at g; a line of cones
+  // `s` apart sums to about g * sqrt(2 pi) * sigma / s at the line, which is made valley_cost.
+  const double sv_m = std::clamp(p.valley_gain * result.track_width_m, p.sigma_min_m, 4.0);
+  const double sv = sv_m / m.resolution_m;
+  m.blur(occupied, sv, sv);
+  const double per_cone = p.valley_cost * result.cone_spacing_m / (std::sqrt(kTwoPi) * sv_m);
+  const float gain_v = static_cast<float>(per_cone * kTwoPi * sv * sv);
+  for (int r = 0; r < m.rows; ++r) {
+    const float* src = m.blurred.ptr<float>(r);
+    std::int8_t* dst = cost_out + static_cast<std::size_t>(r) * m.cols;
+    for (int c = 0; c < m.cols; ++c) {
+      const float v = std::min(100.f, static_cast<float>(dst[c]) + std::max(0.f, src[c] * gain_v) + 0.5f);
       dst[c] = static_cast<std::int8_t>(v);
     }
   }

@@ -73,6 +73,8 @@ void PerceptionParams::validate() const {
   require_that(blur.max_cone_area_m2 > 0.0, w, "blur.max_cone_area_m2", "must be positive");
   require_that(blur.cone_merge_distance_m >= 0.0, w, "blur.cone_merge_distance_m", "must not be negative");
   require_that(blur.max_downsample >= 1 && blur.max_downsample <= 8, w, "blur.max_downsample", "must be in [1, 8]");
+  require_that(blur.valley_cost >= 0.0 && blur.valley_cost <= 60.0, w, "blur.valley_cost", "must be in [0, 60]");
+  require_that(blur.valley_gain > 0.0 && blur.valley_gain <= 1.0, w, "blur.valley_gain", "must be in (0, 1]");
 }
 
 PerceptionParams load_perception(config::Reader& r) {
@@ -136,6 +138,8 @@ PerceptionParams load_perception(config::Reader& r) {
     c.get("max_cone_area_m2", p.blur.max_cone_area_m2);
     c.get("cone_merge_distance_m", p.blur.cone_merge_distance_m);
     c.get("max_downsample", p.blur.max_downsample);
+    c.get("valley_cost", p.blur.valley_cost);
+    c.get("valley_gain", p.blur.valley_gain);
     c.finish();
   }
   r.finish();
@@ -179,7 +183,8 @@ std::string describe(const PerceptionParams& p) {
     << ", cone_spacing_min_m: " << p.blur.cone_spacing_min_m << ", cone_spacing_max_m: " << p.blur.cone_spacing_max_m
     << ", window_m: " << p.blur.window_m << ", smoothing: " << p.blur.smoothing
     << ", max_cone_area_m2: " << p.blur.max_cone_area_m2 << ", cone_merge_distance_m: " << p.blur.cone_merge_distance_m
-    << ", max_downsample: " << p.blur.max_downsample << "}\n";
+    << ", max_downsample: " << p.blur.max_downsample << ", valley_cost: " << p.blur.valley_cost
+    << ", valley_gain: " << p.blur.valley_gain << "}\n";
   return o.str();
 }
 

@@ -111,6 +111,12 @@ struct BlurParams {
   /// The blur runs on a grid coarsened by up to this factor when sigma spans enough cells (each coarse cell
   /// still gets >= 2.5 cells of sigma), then is interpolated back. 1 disables it.
   int max_downsample = 4;
+  /// Fast mode: a second, wide blur adds a low "valley" term so the floor between thin walls still slopes towards
+  /// the middle (the paper's single blur must be wide for that, which makes its walls thick). The term is scaled
+  /// so that a line of cones contributes valley_cost at the line; 0 turns it off.
+  double valley_cost = 25.0;
+  /// sigma of the valley blur = valley_gain * track width (m).
+  double valley_gain = 0.35;
 };
 
 struct PerceptionParams {
