@@ -81,7 +81,7 @@ void Session::send_feedback(double t_s) {
   for (const auto& f : codec_->encode_feedback(fb)) bus_->send(f);
 }
 
-void Session::receive_frames(double sim_now_s, bool lockstep) {
+void Session::receive_frames(double sim_now_s, bool lockstep, bool counts_as_answer) {
   for (;;) {
     auto f = bus_->receive(std::chrono::nanoseconds(0));
     if (!f) return;
@@ -109,9 +109,13 @@ void Session::receive_frames(double sim_now_s, bool lockstep) {
     if (!have_tag_ || cmd.source_seq != last_tag_) {
       have_tag_ = true;
       last_tag_ = cmd.source_seq;
-      new_tag_ = true;
-      if (last_revolution_sent_ns_ > 0)
-        latencies_ms_.push_back(static_cast<double>(clock::mono_ns() - last_revolution_sent_ns_) * 1e-6);
+      // A tag that changes while the simulator waits answers the revolution it just sent; one found in the queue
+      // before sending (a late answer to an earlier revolution) only updates the command.
+      if (counts_as_answer) {
+        new_tag_ = true;
+        if (last_revolution_sent_ns_ > 0)
+          latencies_ms_.push_back(static_cast<double>(clock::mono_ns() - last_revolution_sent_ns_) * 1e-6);
+      }
     }
   }
 }
@@ -165,9 +169,13 @@ sim::RunReport Session::run(const std::function<bool()>& stop,
   };
   bool ended = false;
   if (p_.lockstep) {
+    // Each burst ends a few packets past the cut: the driver completes a cloud when it sees the first firing past
+    // the cut, so those packets must belong to the burst whose answer is awaited.
+    const double past_cut_s = 2.5 * lidar_.packet_period_s();
     for (std::int64_t k = 0; !ended && !stop(); ++k) {
-      const double t0 = k * T, t1 = (k + 1) * T;
+      const double t0 = k * T + (k > 0 ? past_cut_s : 0.0), t1 = (k + 1) * T + past_cut_s;
       step_model_to(t1);
+      receive_frames(t1, true, /*counts_as_answer=*/false);  // late answers to earlier revolutions
       lidar_.generate(t0, t1, pose_fn, sink);
       last_revolution_sent_ns_ = clock::mono_ns();
       ++frames_;
@@ -176,7 +184,7 @@ sim::RunReport Session::run(const std::function<bool()>& stop,
       const double wait_s = have_tag_ ? p_.lockstep_wait_s : std::min(p_.lockstep_wait_s, 0.5);
       const std::int64_t deadline = clock::mono_ns() + static_cast<std::int64_t>(wait_s * 1e9);
       while (!new_tag_ && clock::mono_ns() < deadline && !stop()) {
-        receive_frames(t1, true);
+        receive_frames(t1, true, /*counts_as_answer=*/true);
         if (new_tag_) break;
         // Wait for the next frame on the bus's descriptor (bounded) rather than spinning.
         struct pollfd pfd {bus_->fd(), POLLIN, 0};
@@ -205,7 +213,7 @@ sim::RunReport Session::run(const std::function<bool()>& stop,
         new_tag_ = false;
         next_cut += T;
       }
-      receive_frames(t_next, false);
+      receive_frames(t_next, false, /*counts_as_answer=*/true);
       t = t_next;
       sleep_until_wall(wall_start_ns_ + static_cast<std::int64_t>(t * 1e9));
       if (!armed_ && static_cast<double>(clock::mono_ns() - wall_start_ns_) * 1e-9 > p_.startup_wait_s) {

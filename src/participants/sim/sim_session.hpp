@@ -60,7 +60,7 @@ class Session {
   const sim::Track& track() const { return track_; }
 
  private:
-  void receive_frames(double sim_now_s, bool lockstep);
+  void receive_frames(double sim_now_s, bool lockstep, bool counts_as_answer);
   void step_model_to(double t_s);
   void send_feedback(double t_s);
   bool finished(std::string& why) const;
