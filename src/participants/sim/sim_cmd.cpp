@@ -185,10 +185,18 @@ int run(const Options& o) {
   bool kart_cones = true;
   const sim::Track track = load_track(o.track, cfg, kart_cones);
   cfg.session.use_tall_cones = cfg.cone_shape == "auto" ? kart_cones : cfg.cone_shape == "kart";
-  if (track.min_width_m() < vehicle.width_m + 0.4)
-    throw cli::UsageError("track '" + track.name + "' is " + std::to_string(track.min_width_m()) +
-                          " m wide at its narrowest: a kart " + std::to_string(vehicle.width_m) +
-                          " m wide does not fit");
+  // The kart must fit everywhere it is meant to drive; the closed end of an open track (a dead end) is exempt.
+  double narrowest_m = 1e9;
+  for (const auto& c : track.centreline) {
+    if (!track.has_lap && c.s_m > track.length_m - 6.0) continue;
+    narrowest_m = std::min(narrowest_m, c.width_left_m + c.width_right_m);
+  }
+  if (narrowest_m < vehicle.width_m + 0.4) {
+    char msg[256];
+    std::snprintf(msg, sizeof msg, "track '%s' is %.2f m wide at its narrowest: a kart %.2f m wide does not fit",
+                  track.name.c_str(), narrowest_m, vehicle.width_m);
+    throw cli::UsageError(msg);
+  }
   KART_LOG_INFO(kLog, "track %s: %.1f m, %s, %zu cones, width %.2f..%.2f m; %s, %d lap(s), mode %s",
                 track.name.c_str(), track.length_m, track.has_lap ? "closed" : "open (no lap)", track.cones.size(),
                 track.min_width_m(), track.max_width_m(), o.lockstep ? "lockstep" : "real time", o.laps, o.mode.c_str());

@@ -1,0 +1,3 @@
+# System tests: the whole stack as separate processes (kart up --sim), the SocketCAN backend in a VM.
+kart_add_gtest(NAME test_laps SOURCES test_laps.cpp LIBS kart_test_support LABELS "system" TIMEOUT 1200)
+add_subdirectory(vm)

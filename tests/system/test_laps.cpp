@@ -1,0 +1,187 @@
+// The main job end to end: `kart up --sim --lockstep` starts the simulator, driver, perception and planner as
+// separate processes talking DDS, VLP-16 packets over UDP and CAN frames over the UDP backend; the tests read the
+// lap report it writes. Lockstep makes the results independent of the machine's load.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "process.hpp"
+
+namespace {
+using namespace std::chrono_literals;
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+double number(const std::string& json, const std::string& key) {
+  std::smatch m;
+  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *(-?[0-9.eE+-]+)"))) {
+    ADD_FAILURE() << "no " << key << " in the report:\n" << json;
+    return -1;
+  }
+  return std::stod(m[1]);
+}
+bool boolean(const std::string& json, const std::string& key) {
+  std::smatch m;
+  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *(true|false)"))) {
+    ADD_FAILURE() << "no " << key << " in the report";
+    return false;
+  }
+  return m[1] == "true";
+}
+std::string text(const std::string& json, const std::string& key) {
+  std::smatch m;
+  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *\"([^\"]*)\""))) return "";
+  return m[1];
+}
+std::vector<double> list(const std::string& json, const std::string& key) {
+  std::smatch m;
+  std::vector<double> out;
+  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *\\[([^\\]]*)\\]"))) return out;
+  std::stringstream in(m[1].str());
+  for (std::string item; std::getline(in, item, ',');)
+    if (!item.empty()) out.push_back(std::stod(item));
+  return out;
+}
+
+struct RunResult {
+  int exit_code = -1;
+  std::string report;
+  std::string err;
+};
+
+// Each run gets a DDS domain of its own so that runs in parallel cannot hear each other.
+RunResult drive(const std::string& name, std::vector<std::string> extra, int domain) {
+  const std::string dir = kart::test::temp_dir(name);
+  std::vector<std::string> argv = {kart::test::kart_bin(), "up", "--sim", "--lockstep", "--report", dir + "/report.json",
+                                   "--plot", dir + "/lap.png", "--domain", std::to_string(domain), "--timeout-s", "900"};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  const auto r = kart::test::run(argv, 1000s);
+  return RunResult{r.exit_code, read_file(dir + "/report.json"), r.err};
+}
+
+class Laps : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (kart::test::kart_bin().empty()) GTEST_SKIP() << "KART_BIN is not set";
+  }
+};
+
+// An open corridor of blue/yellow cones `length_m` long and `width_m` wide, closed at `wall_at_m` by orange cones:
+// a straight line across (a wall perpendicular to the kart) or a half circle (an upside-down U).
+std::string dead_end_track(const std::string& name, double wall_at_m, bool u_shape) {
+  const std::string path = kart::test::temp_dir(name) + "/track.csv";
+  std::ofstream out(path);
+  const double width = 5.0, length = wall_at_m + 1.0;  // the corridor ends just past the wall
+  out << "tag,x,y,direction,x_variance,y_variance,xy_covariance\n";
+  out << "car_start,0,0,0,0,0,0\n";
+  for (double x = -4.0; x <= length + 1e-9; x += 2.0) {
+    out << "blue," << x << "," << width / 2 << ",0,0,0,0\n";
+    out << "yellow," << x << "," << -width / 2 << ",0,0,0,0\n";
+  }
+  if (u_shape) {
+    // The closed end of the U faces the kart: a half circle from the left boundary round to the right one.
+    const double r = width / 2 - 0.3;
+    for (int i = 0; i <= 8; ++i) {
+      const double a = 3.14159265358979323846 / 2 - 3.14159265358979323846 * i / 8.0;
+      out << "orange," << (wall_at_m - r) + r * std::cos(a) << "," << r * std::sin(a) << ",0,0,0,0\n";
+    }
+  } else {
+    for (double y = -width / 2 + 0.5; y <= width / 2 - 0.5 + 1e-9; y += 0.8)
+      out << "orange," << wall_at_m << "," << y << ",0,0,0,0\n";
+  }
+  return path;
+}
+
+TEST_F(Laps, FastModeDrivesFiveLapsOfTheBuiltInTrackWithoutTouchingACone) {
+  const RunResult r = drive("fast5", {"--laps", "5", "--mode", "fast"}, 41);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(text(r.report, "result"), "completed");
+  EXPECT_EQ(number(r.report, "laps_completed"), 5);
+  EXPECT_EQ(number(r.report, "cone_hits"), 0);
+  EXPECT_FALSE(boolean(r.report, "off_track"));
+  const auto laps = list(r.report, "lap_times_s");
+  ASSERT_EQ(laps.size(), 5u);
+  // Flying laps 2-5 (lap 1 starts from a standstill): consistent within a quarter second, as in the paper.
+  const auto [lo, hi] = std::minmax_element(laps.begin() + 1, laps.end());
+  EXPECT_LE(*hi - *lo, 0.25) << r.report;
+  EXPECT_GT(number(r.report, "frames"), 0);
+  EXPECT_LE(number(r.report, "frames_dropped"), 2);
+  std::printf("fast mode report:\n%s\n", r.report.c_str());
+}
+
+TEST_F(Laps, PaperModeDrivesFiveLapsAtTheConstantSpeed) {
+  const RunResult r = drive("paper5", {"--laps", "5", "--mode", "paper"}, 42);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(text(r.report, "result"), "completed");
+  EXPECT_EQ(number(r.report, "laps_completed"), 5);
+  EXPECT_EQ(number(r.report, "cone_hits"), 0);
+  std::printf("paper mode report:\n%s\n", r.report.c_str());
+}
+
+TEST_F(Laps, StopsBeforeAWallPerpendicularToTheKart) {
+  const RunResult r = drive("wall", {"--track", dead_end_track("wall-track", 40.0, false), "--mode", "fast"}, 43);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(text(r.report, "result"), "stopped") << r.report;
+  EXPECT_TRUE(boolean(r.report, "stopped"));
+  EXPECT_EQ(number(r.report, "cone_hits"), 0) << r.report;
+  EXPECT_FALSE(boolean(r.report, "has_lap"));
+  EXPECT_GT(number(r.report, "distance_m"), 20.0) << "it should drive up to the wall first";
+}
+
+TEST_F(Laps, StopsBeforeAnUpsideDownU) {
+  const RunResult r = drive("u", {"--track", dead_end_track("u-track", 40.0, true), "--mode", "fast"}, 44);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(text(r.report, "result"), "stopped") << r.report;
+  EXPECT_EQ(number(r.report, "cone_hits"), 0) << r.report;
+  EXPECT_GT(number(r.report, "distance_m"), 20.0);
+}
+
+TEST_F(Laps, MalformedTrackFileNamesTheFileTheLineAndTheReason) {
+  const std::string path = kart::test::temp_dir("malformed") + "/bad.csv";
+  std::ofstream(path) << "tag,x,y,direction,x_variance,y_variance,xy_covariance\nblue,1.0,2.0,0,0,0,0\nblue,abc,2.0,0,0,0,0\n";
+  const auto r = kart::test::run({kart::test::kart_bin(), "sim", "--track", path, "--domain", "45"}, 60s);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find(path + ":3"), std::string::npos) << r.err;
+}
+
+TEST_F(Laps, ATrackTheKartCannotFitInIsRefused) {
+  const std::string path = kart::test::temp_dir("narrow") + "/narrow.csv";
+  std::ofstream out(path);
+  out << "x_m,y_m,w_tr_right_m,w_tr_left_m\n";
+  for (int i = 0; i <= 60; ++i) out << i * 1.0 << ",0,0.4,0.4\n";
+  out.close();
+  const auto r = kart::test::run({kart::test::kart_bin(), "sim", "--track", path, "--domain", "46"}, 60s);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("does not fit"), std::string::npos) << r.err;
+}
+
+TEST_F(Laps, UpSaysWhichParticipantDied) {
+  const std::string dir = kart::test::temp_dir("died");
+  kart::test::Process up({kart::test::kart_bin(), "up", "--sim", "--lockstep", "--laps", "50", "--domain", "47"});
+  const auto started = up.wait_for_stderr("started perception (pid ", 60s);
+  ASSERT_TRUE(started) << up.err_text();
+  const auto at = started->find("(pid ") + 5;
+  const pid_t perception = static_cast<pid_t>(std::stol(started->substr(at)));
+  // Once the kart drives, kill perception the hard way.
+  ASSERT_TRUE(up.wait_for_text("driving:", 120s)) << up.err_text();
+  ASSERT_EQ(::kill(perception, SIGKILL), 0);
+  const auto code = up.wait(60s);
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, 1);
+  EXPECT_TRUE(up.wait_for_stderr("kart up: perception (pid " + std::to_string(perception) +
+                                     ") died: killed by signal 9",
+                                 5s))
+      << up.err_text();
+}
+
+}  // namespace
