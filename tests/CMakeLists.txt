@@ -16,3 +16,9 @@ if(NOT KART_ONLY_MODULES)
     endif()
   endforeach()
 endif()
+
+# The `fuzz` label: libFuzzer targets built with clang in their own folder, each run briefly.
+add_test(NAME fuzz_smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${CMAKE_SOURCE_DIR}
+         ${CMAKE_BINARY_DIR}/fuzz 20)
+set_tests_properties(fuzz_smoke PROPERTIES LABELS "fuzz" SKIP_RETURN_CODE 77 TIMEOUT 1500
+                     ENVIRONMENT "KART_DATA_DIR=${KART_DATA_DIR}")

@@ -34,7 +34,7 @@ perception:
     width_gain: 0.12             # sigma across = 0.12 * track width: thin walls, a wide valley floor
     spacing_gain: 0.45           # sigma along >= cone spacing / 2.2
     sigma_min_m: 0.3
-    sigma_max_m: 1.5
+    sigma_max_m: 2.5
     default_track_width_m: 6.0
     default_cone_spacing_m: 2.0
     track_width_min_m: 2.0
@@ -46,5 +46,5 @@ perception:
     max_cone_area_m2: 0.5
     cone_merge_distance_m: 0.5
     max_downsample: 4
-    valley_cost: 25.0            # a wide, low blur keeps the valley floor sloping to the middle between thin walls
-    valley_gain: 0.35            # its sigma = 0.35 * track width
+    valley_cost: 20            # a wide, low blur keeps the valley floor sloping to the middle between thin walls
+    valley_gain: 0.25            # its sigma = 0.25 * track width

@@ -1,5 +1,7 @@
 # The planning/control participant (kart planner) and `kart plan`. Units in the key names; see
 # include/kart/planning/planner_params.hpp for the reason behind each default.
+# The values below are tuned on the simulated kart (profiles/kart/sim.yaml); the structs in the headers keep
+# the conservative library defaults the unit tests pin.
 planner:
   start_cell: grid_centre        # grid_centre (the paper: the LiDAR at the grid centre) or base_origin
   max_grid_age_s: 0.25           # never command from a grid older than this (2.5 LiDAR periods)
@@ -12,17 +14,17 @@ planner:
     unknown_cost: 100            # cost of unknown (-1) cells: as bad as an obstacle
   pure_pursuit:
     lookahead: speed_scheduled   # goal (the paper: pursue the goal point) | speed_scheduled
-    lookahead_gain_s: 0.6
-    min_lookahead_m: 2.5
+    lookahead_gain_s: 1.0          # lookahead = 1 s of travel: long enough to damp the steering lag
+    min_lookahead_m: 4.0
     max_lookahead_m: 9.0
   speed:
     mode: fast                   # paper (constant speed) | fast (curvature, cost, accel limits)
     constant_speed_mps: 6.85     # the paper's average speed
     max_speed_mps: 12.0
-    lat_accel_margin: 0.7        # fraction of vehicle.max_lat_accel_mps2 used in turns
+    lat_accel_margin: 0.8        # fraction of vehicle.max_lat_accel_mps2 used in turns
     min_turn_speed_mps: 2.0
-    curvature_window_m: 2.0      # half-width of the local fit that gives the path's curvature
-    free_cost: 30
+    curvature_window_m: 4.0      # half-width of the local fit that gives the path's curvature
+    free_cost: 60                # the valley floor (walls ~15, valley term ~20) does not slow the kart
     slow_cost: 80
     slow_cost_speed_factor: 0.4
     decel_mps2: 4.0              # planning and controlled-stop braking (vehicle limit 6.0)

@@ -168,7 +168,11 @@ SpeedCommand SpeedPolicy::compute(const PathView& path, double measured_speed_mp
   // one period when accelerating from the measured speed (v T + a T^2 / 2; the first point always counts),
   // and at most the rate limit v + a T.
   const double s_T = v_meas * T + 0.5 * a_acc * T * T;
-  double v_cmd = std::min(v_top, v_meas + a_acc * T);
+  // The ramp continues from the previous command, which may lead the measurement by what the controller's lag
+  // holds back at the acceleration limit, and never trails it.
+  const double lead_mps = a_acc * (vehicle_.speed_lag_s + vehicle_.actuation_delay_s);
+  const double v_ref = std::clamp(last_command_mps_, v_meas, v_meas + lead_mps);
+  double v_cmd = std::min(v_top, v_ref + a_acc * T);
   for (std::size_t i = 0; i < n; ++i) {
     if (i == 0 || path.arc_m[i] <= s_T) v_cmd = std::min(v_cmd, profile_[i]);
   }
@@ -184,6 +188,7 @@ SpeedCommand SpeedPolicy::compute(const PathView& path, double measured_speed_mp
   }
   out.profile_min_mps = v_min;
   out.speed_mps = std::max(0.0, v_cmd);
+  last_command_mps_ = out.speed_mps;
   out.accel_mps2 = std::clamp((out.speed_mps - v_meas) / T, -vehicle_.max_decel_mps2, a_acc);
   return out;
 }

@@ -70,6 +70,7 @@ void Planner::stop_output(StopReason reason, double measured_speed_mps) {
   out_.accel_mps2 = (std::isfinite(measured_speed_mps) && measured_speed_mps <= 0.0) ? 0.0 : -decel;
   ++out_.diag.stop_frames;
   stopped_ = true;
+  speed_.reset();
   if (reason != StopReason::resuming && reason != StopReason::startup) last_stop_ = reason;
 }
 

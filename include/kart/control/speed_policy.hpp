@@ -84,12 +84,18 @@ class SpeedPolicy {
   const std::vector<double>& profile_mps() const { return profile_; }
   const std::vector<double>& curvature_1pm() const { return kappa_; }
   const SpeedParams& params() const { return params_; }
+  /// Forgets the last command (after a stop: the next ramp starts from the measured speed).
+  void reset() { last_command_mps_ = 0.0; }
 
  private:
   void estimate_curvature(const PathView& path);
   SpeedParams params_;
   VehicleParams vehicle_;
   std::vector<double> kappa_, profile_;
+  /// The previous command. The acceleration ramp continues from it rather than from the measured speed: the
+  /// kart's speed controller lags (speed_lag_s, actuation_delay_s), so a ramp from the measurement alone would
+  /// reach only a fraction of the acceleration limit.
+  double last_command_mps_ = 0.0;
 };
 
 }  // namespace kart::control

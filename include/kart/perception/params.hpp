@@ -114,9 +114,9 @@ struct BlurParams {
   /// Fast mode: a second, wide blur adds a low "valley" term so the floor between thin walls still slopes towards
   /// the middle (the paper's single blur must be wide for that, which makes its walls thick). The term is scaled
   /// so that a line of cones contributes valley_cost at the line; 0 turns it off.
-  double valley_cost = 25.0;
+  double valley_cost = 20.0;
   /// sigma of the valley blur = valley_gain * track width (m).
-  double valley_gain = 0.35;
+  double valley_gain = 0.25;
 };
 
 struct PerceptionParams {

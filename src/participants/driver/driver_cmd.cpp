@@ -192,6 +192,7 @@ class KartSide {
     last_seq_ = seq;
     have_seq_ = true;
     pending_send_ = true;
+    pending_command_ns_ = now_mono;
     cv_.notify_one();
   }
 
@@ -276,6 +277,10 @@ class KartSide {
     bool ok = true;
     for (const auto& f : batch) ok = bus_->send(f) && ok;
     if (!ok) KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "CAN send failed (%s)", bus_->uri().c_str());
+    if (ok && pending_command_ns_ > 0) {
+      command_to_frame_.add(static_cast<double>(clock::mono_ns() - pending_command_ns_) * 1e-3);
+      pending_command_ns_ = 0;
+    }
     if (ok && have_seq_ && last_seq_ != last_latency_seq_) {
       latency_.on_frame(last_seq_);
       last_latency_seq_ = last_seq_;
@@ -345,6 +350,11 @@ class KartSide {
   can::WatchdogState last_state_ = can::WatchdogState::latched;
   can::TripCause last_cause_ = can::TripCause::startup;
   std::uint64_t commands_received_ = 0, commands_rejected_ = 0, feedback_received_ = 0;
+  std::int64_t pending_command_ns_ = 0;  ///< arrival of the newest accepted command not yet on the bus
+  LatencySamples command_to_frame_{"command sample in -> CAN frame written"};
+
+ public:
+  void log_latency() { command_to_frame_.log_summary(); }
 };
 
 int run(const Options& o) {
@@ -403,6 +413,7 @@ int run(const Options& o) {
     }
   if (lidar_thread.joinable()) lidar_thread.join();
   latency.log_summary();
+  if (kart_side) kart_side->log_latency();
   return 0;
 }
 

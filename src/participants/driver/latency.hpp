@@ -12,6 +12,34 @@
 
 namespace kart::driver_participant {
 
+/// Samples of one latency, kept (up to a bound) for percentiles at the end.
+class LatencySamples {
+ public:
+  explicit LatencySamples(const char* what) : what_(what) { samples_us_.reserve(kMax); }
+  void add(double us) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (samples_us_.size() < kMax) samples_us_.push_back(us);
+    else samples_us_[count_ % kMax] = us;
+    ++count_;
+  }
+  void log_summary() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (samples_us_.empty()) return;
+    std::vector<double> s = samples_us_;
+    std::sort(s.begin(), s.end());
+    auto q = [&](double p) { return s[std::min(s.size() - 1, static_cast<std::size_t>(p * (s.size() - 1) + 0.5))]; };
+    KART_LOG_INFO("driver", "latency %s over %zu samples: p50 %.0f us, p99 %.0f us, max %.0f us", what_, s.size(),
+                  q(0.5), q(0.99), s.back());
+  }
+
+ private:
+  static constexpr std::size_t kMax = 100000;
+  const char* what_;
+  std::mutex mutex_;
+  std::vector<double> samples_us_;
+  std::uint64_t count_ = 0;
+};
+
 class LatencyTracker {
  public:
   LatencyTracker() { samples_us_.reserve(kMaxSamples); }

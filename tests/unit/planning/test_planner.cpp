@@ -74,9 +74,11 @@ TEST_F(PlannerTest, DrivesStraightDownAStraightTrack) {
   EXPECT_FALSE(o.stop);
   EXPECT_EQ(o.stop_reason, StopReason::none);
   EXPECT_NEAR(o.steering_rad, 0.0, 0.01);
-  // Fast mode from 6.85 m/s: accelerates by at most max_accel * period.
+  // Fast mode from 6.85 m/s: the ramp may lead the measured speed by what the speed controller's lag holds back
+  // at the acceleration limit, plus one period's acceleration, and no more.
+  const double lead = vehicle.max_accel_mps2 * (vehicle.speed_lag_s + vehicle.actuation_delay_s);
   EXPECT_GT(o.speed_mps, 6.85);
-  EXPECT_LE(o.speed_mps, 6.85 + vehicle.max_accel_mps2 * params.speed.control_period_s + 1e-9);
+  EXPECT_LE(o.speed_mps, 6.85 + lead + vehicle.max_accel_mps2 * params.speed.control_period_s + 1e-9);
   EXPECT_NEAR(o.accel_mps2, vehicle.max_accel_mps2, 1e-6);
   ASSERT_EQ(o.path_cells.size(), static_cast<std::size_t>(params.expansion.max_expansions) + 1);
   EXPECT_EQ(o.path_cells.front(), (Cell{200, 200}));
