@@ -22,3 +22,10 @@ add_test(NAME fuzz_smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${
          ${CMAKE_BINARY_DIR}/fuzz 20)
 set_tests_properties(fuzz_smoke PROPERTIES LABELS "fuzz" SKIP_RETURN_CODE 77 TIMEOUT 1500
                      ENVIRONMENT "KART_DATA_DIR=${KART_DATA_DIR}")
+
+# Unit tests that send UDP on loopback stay clear of the one that measures loopback bytes.
+foreach(t lidar_unit_tests can_unit_tests)
+  if(TEST ${t})
+    set_tests_properties(${t} PROPERTIES RESOURCE_LOCK loopback_traffic)
+  endif()
+endforeach()

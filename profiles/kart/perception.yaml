@@ -21,7 +21,7 @@ perception:
     fast_candidate_band_m: 0.5
     fast_refine_passes: 2
   grid:                          # centred on the LiDAR; rows forward, columns to the right
-    length_m: 30.1               # 301 rows: an odd count puts the LiDAR in the centre row, 15 m of look-ahead
+    length_m: 40.1               # 401 rows: an odd count puts the LiDAR in the centre row, 20 m of look-ahead
     width_m: 20.1                # 201 columns
     resolution_m: 0.1
     max_obstacle_height_m: 1.5

@@ -9,7 +9,7 @@ planner:
   max_clock_skew_s: 0.05         # stamps this far in the future are still accepted
   expansion:
     check_width_cells: 15        # 1.5 m window at 0.1 m cells: half = 7 cells sideways per row
-    max_expansions: 140          # 14 m ahead at 0.1 m cells (the grid sees 15 m ahead of the LiDAR)
+    max_expansions: 190          # 19 m ahead at 0.1 m cells (the grid sees 20 m ahead of the LiDAR)
     tie_rule: lower_neighbourhood  # lower_neighbourhood | previous_step | start_column
     unknown_cost: 100            # cost of unknown (-1) cells: as bad as an obstacle
   pure_pursuit:
@@ -27,7 +27,7 @@ planner:
     free_cost: 60                # the valley floor (walls ~15, valley term ~20) does not slow the kart
     slow_cost: 80
     slow_cost_speed_factor: 0.4
-    decel_mps2: 4.0              # planning and controlled-stop braking (vehicle limit 6.0)
+    decel_mps2: 5.0              # planning and controlled-stop braking (vehicle limit 6.0)
     control_period_s: 0.1
     brake_for_horizon: true      # always able to stop before the end of the seen path
   safety:
@@ -35,6 +35,5 @@ planner:
     stop_margin_m: 0.5
     resume_margin_m: 1.0
     resume_clear_frames: 3       # 0.3 s of clear grids at 10 Hz before driving again
-    start_grace_m: 1.0           # a kart grazing a wall's blurred edge in a tight turn is not at a dead end
     max_unknown_fraction: 0.5
     forward_region_half_width_m: 3.0

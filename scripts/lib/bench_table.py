@@ -70,6 +70,10 @@ def main(folder, json_out, md_out):
         with open(os.path.join(lap_dir, "stderr.txt")) as f:
             for line in f:
                 m = re.search(r"latency last packet -> CAN frame over (\d+) revolutions: p50 (\d+) us, p99 (\d+) us, max (\d+) us", line)
+                c = re.search(r"latency command sample in -> CAN frame written over (\d+) samples: p50 (\d+) us, p99 (\d+) us, max (\d+) us", line)
+                if c:
+                    add("lap: command sample in -> CAN frame written p50 (driver)", int(c.group(2)), "us", cmd)
+                    add("lap: command sample in -> CAN frame written p99 (driver)", int(c.group(3)), "us", cmd)
                 if m:
                     add("lap: last packet of a revolution -> CAN frame p50 (driver)", int(m.group(2)), "us", cmd)
                     add("lap: last packet of a revolution -> CAN frame p99 (driver)", int(m.group(3)), "us", cmd)

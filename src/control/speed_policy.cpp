@@ -127,6 +127,7 @@ SpeedCommand SpeedPolicy::compute(const PathView& path, double measured_speed_mp
   const double T = params_.control_period_s;
   const double a_acc = vehicle_.max_accel_mps2;
   const double a_dec = params_.decel_mps2;
+  const double t_r = vehicle_.speed_lag_s + vehicle_.actuation_delay_s;
   profile_.assign(n, 0.0);
   kappa_.assign(n, 0.0);
 
@@ -154,9 +155,11 @@ SpeedCommand SpeedPolicy::compute(const PathView& path, double measured_speed_mp
     }
     // Stop points: the kart must stand still by stop_by_arc_m and, optionally, by the end of the path.
     double stop_by = limits.stop_by_arc_m;
-    if (params_.brake_for_horizon) stop_by = std::min(stop_by, path.arc_m[n - 1]);
+    // (The paper's mode keeps its constant speed up to the seen horizon: only blocked cells stop it.)
+    if (params_.brake_for_horizon && params_.mode == SpeedMode::fast) stop_by = std::min(stop_by, path.arc_m[n - 1]);
+    // Standing still within `room` from speed v takes v t_r + v^2 / (2 a) (t_r: the controller's response).
     const double room = stop_by - path.arc_m[i];
-    v = std::min(v, room > 0.0 ? std::sqrt(2.0 * a_dec * room) : 0.0);
+    v = std::min(v, room > 0.0 ? a_dec * (-t_r + std::sqrt(t_r * t_r + 2.0 * room / a_dec)) : 0.0);
     profile_[i] = v;
   }
   // Backward pass: brake in time for what lies ahead.

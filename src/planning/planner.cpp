@@ -238,17 +238,12 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   // Dead end: the first blocked cell on the path against the stopping distance.
   const double decel = params_.speed.decel_mps2;
   const double front_m = vehicle_.length_m - vehicle_.rear_overhang_m;
-  d.stopping_distance_m = v_meas * v_meas / (2.0 * decel) + front_m + params_.safety.stop_margin_m;
+  // The kart keeps its speed for the controller's response time before the deceleration bites.
+  const double response_s = vehicle_.speed_lag_s + vehicle_.actuation_delay_s;
+  d.stopping_distance_m =
+      v_meas * response_s + v_meas * v_meas / (2.0 * decel) + front_m + params_.safety.stop_margin_m;
   std::size_t usable = out_.path_base.size();
-  // A kart grazing the blurred edge of a wall (its own cells high, but the path out of them within
-  // start_grace_m) is not facing a dead end: the search for a blocked cell starts where the path leaves that
-  // leading high-cost run. A run longer than that counts from the start: the kart is in the wall.
-  std::size_t first = 0;
-  while (first < path_costs_.size() && path_costs_[first] >= params_.safety.blocked_cost_threshold &&
-         out_.path_arc_m[first] - out_.path_arc_m[0] <= params_.safety.start_grace_m)
-    ++first;
-  if (first == path_costs_.size() || path_costs_[first] >= params_.safety.blocked_cost_threshold) first = 0;
-  for (std::size_t i = first; i < path_costs_.size(); ++i) {
+  for (std::size_t i = 0; i < path_costs_.size(); ++i) {
     if (path_costs_[i] >= params_.safety.blocked_cost_threshold) {
       d.blocked_index = static_cast<int>(i);
       d.blocked_arc_m = out_.path_arc_m[i];

@@ -14,7 +14,6 @@ void SafetyParams::validate() const {
                        "stop_margin_m", "must be in [0, 10] m");
   config::require_that(std::isfinite(resume_margin_m) && resume_margin_m >= 0.0 && resume_margin_m <= 10.0, w,
                        "resume_margin_m", "must be in [0, 10] m");
-  config::require_that(start_grace_m >= 0.0 && start_grace_m <= 3.0, w, "start_grace_m", "must be in [0, 3] m");
   config::require_that(resume_clear_frames >= 1 && resume_clear_frames <= 100, w, "resume_clear_frames",
                        "must be in [1, 100] frames");
   config::require_that(std::isfinite(max_unknown_fraction) && max_unknown_fraction >= 0.0 &&
@@ -67,7 +66,6 @@ PlannerParams load_planner(config::Reader& r, const VehicleParams& vehicle) {
     c.get("stop_margin_m", p.safety.stop_margin_m);
     c.get("resume_margin_m", p.safety.resume_margin_m);
     c.get("resume_clear_frames", p.safety.resume_clear_frames);
-    c.get("start_grace_m", p.safety.start_grace_m);
     c.get("max_unknown_fraction", p.safety.max_unknown_fraction);
     c.get("forward_region_half_width_m", p.safety.forward_region_half_width_m);
     c.finish();

@@ -48,14 +48,18 @@ struct Exchange {
 // Starts an echo, waits until it has matched the publisher, then lets the publisher go: no sample is sent
 // before both sides know each other.
 Exchange exchange(const std::string& topic, int count, std::size_t size, const std::string& profile_file,
-                  bool ros_types = false) {
+                  bool ros_types = false, const std::vector<std::string>& extra = {}) {
   const std::string kart = kart::test::kart_bin();
   std::vector<std::string> echo_args = {kart, "topic", "echo", topic, "--count", std::to_string(count),
                                         "--timeout-s", "60", "--dds-profiles", profile_file};
   if (ros_types) echo_args.push_back("--ros-types");
+  echo_args.insert(echo_args.end(), extra.begin(), extra.end());
+  std::vector<std::string> pub_args = {kart, "topic", "pub", topic, "--count", std::to_string(count), "--size",
+                                       std::to_string(size), "--rate-hz", "10", "--go-on-stdin", "--timeout-s", "60",
+                                       "--dds-profiles", profile_file};
+  pub_args.insert(pub_args.end(), extra.begin(), extra.end());
   Process echo(echo_args);
-  Process pub({kart, "topic", "pub", topic, "--count", std::to_string(count), "--size", std::to_string(size),
-               "--rate-hz", "10", "--go-on-stdin", "--timeout-s", "60", "--dds-profiles", profile_file});
+  Process pub(pub_args);
   Exchange ex;
   const bool echo_matched = echo.wait_for_text("\"event\":\"matched\"", 30s).has_value();
   const bool pub_matched = pub.wait_for_text("\"event\":\"matched\"", 30s).has_value();
@@ -215,4 +219,18 @@ TEST_F(DdsExchange, PointCloudsTravelByDataSharingNotOverUdp) {
   EXPECT_LT(ds_only, payload / 20) << "without shared memory the clouds went over UDP: data-sharing was not used";
 }
 
+}  // namespace
+
+namespace {
+TEST_F(DdsExchange, DiscoveryServerClientsFindEachOtherWithoutMulticast) {
+  if (std::system("command -v fastdds >/dev/null 2>&1") != 0) GTEST_SKIP() << "fastdds (fastdds-tools) is not installed";
+  // A discovery server on loopback, and two clients of it with the discovery-server profile bound to `lo`.
+  Process server({"fastdds", "discovery", "-i", "0", "-l", "127.0.0.1", "-p", "11811"});
+  ASSERT_TRUE(server.wait_for_text("Server is running", 30s)) << server.err_text();
+  const std::vector<std::string> extra = {"--dds-interface", "lo", "--discovery-server", "127.0.0.1:11811"};
+  expect_identical(exchange("rt/kart/cmd", 4, 1, profile("discovery_client.xml"), false, extra), 4);
+  expect_identical(exchange("rt/kart/lidar/points", 3, 27500, profile("discovery_client.xml"), false, extra), 3);
+  server.signal(SIGINT);
+  server.wait(10s);
+}
 }  // namespace

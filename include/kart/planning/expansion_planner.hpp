@@ -54,9 +54,9 @@ struct ExpansionParams {
   /// move sideways up to 7 cells per row (a heading of up to about 80 deg), enough to follow a 6 m radius turn
   /// across the whole horizon, while a 0.7 m reach cannot jump a blurred cone wall (about 1 m thick) in one row.
   int check_width_cells = 15;
-  /// rows. Steps forward: 140 rows = 14 m at 0.1 m, within the VLP-16's reliable cone range (about 15 m) and
-  /// inside the 15 m forward half of the default 301-row grid; the speed policy needs this horizon to stop from 9 m/s.
-  int max_expansions = 140;
+  /// rows. Steps forward: 190 rows = 19 m at 0.1 m, within the VLP-16's reliable range for 0.7 m cones and
+  /// inside the 20 m forward half of the default 401-row grid; the speed policy needs this horizon to stop from 10 m/s.
+  int max_expansions = 190;
   TieRule tie_rule = TieRule::lower_neighbourhood;
   /// Cost given to unknown cells (-1) and to out-of-range values: 100 = as bad as an obstacle.
   int unknown_cost = 100;

@@ -28,9 +28,7 @@ struct SafetyParams {
   double resume_margin_m = 1.0;
   /// frames. Consecutive clear frames before driving again after a stop: 3 frames = 0.3 s at 10 Hz.
   int resume_clear_frames = 3;
-  /// m. A leading run of blocked path cells that ends within this arc from the start cell is the kart grazing a
-  /// wall's blurred edge (tight turns), not a dead end; a longer run means the kart is in the wall.
-  double start_grace_m = 1.0;
+
   /// Largest fraction of unknown (or out-of-range) cells in the forward region before the grid is not trusted.
   double max_unknown_fraction = 0.5;
   /// m. Half-width of the forward region around the start column: 3 m covers a 4.57 m wide track from anywhere

@@ -99,7 +99,7 @@ TEST(SpeedPolicyTest, FastModeIsFasterOnStraightsAndSlowsForTurns) {
   const VehicleParams v;
   const SpeedParams p;
   SpeedPolicy sp(p, v, 200);
-  const TestPath straight = make_path(12.0, 0.0, 12.0);
+  const TestPath straight = make_path(14.0, 0.0, 14.0);  // 14 m: room to stop from 8 m/s (response time + braking)
   const TestPath turn = make_path(0.0, 8.0, 12.0);
   // At 8 m/s: on the straight it accelerates (rate-limited), in the 8 m turn it slows to the grip limit.
   const SpeedCommand s = sp.compute(straight.view(), 8.0, {});
@@ -164,7 +164,7 @@ TEST(SpeedPolicyTest, BrakesInTimeForATurnItSeesAhead) {
     EXPECT_LE(prof[i + 1] * prof[i + 1] - prof[i] * prof[i], 2.0 * v.max_accel_mps2 * ds + 1e-9);
   }
   // The same turn 30 m away would not be seen: a straight path gives no braking.
-  EXPECT_GT(sp.compute(make_path(12.0, 0.0, 12.0).view(), 8.0, {}).speed_mps, 8.0);
+  EXPECT_GT(sp.compute(make_path(14.0, 0.0, 14.0).view(), 8.0, {}).speed_mps, 8.0);
 }
 
 TEST(SpeedPolicyTest, RespectsTheAccelerationLimitsFromTheMeasuredSpeed) {

@@ -22,7 +22,7 @@ TEST(PerceptionParams, ShippedProfileLoadsAndMatchesTheDocumentedDefaults) {
   const PerceptionParams p = load_perception_file(std::string(KART_SOURCE_DIR) + "/profiles/kart/perception.yaml");
   const PerceptionParams d;
   EXPECT_EQ(p.mode, Mode::fast);
-  EXPECT_EQ(p.rows(), 301);  // 30.1 m x 20.1 m at 0.1 m: odd counts put the LiDAR in the centre cell
+  EXPECT_EQ(p.rows(), 401);  // 40.1 m x 20.1 m at 0.1 m: odd counts put the LiDAR in the centre cell
   EXPECT_EQ(p.cols(), 201);
   EXPECT_DOUBLE_EQ(p.ground.distance_threshold_m, d.ground.distance_threshold_m);
   EXPECT_NEAR(p.ground.axis_tolerance_rad, d.ground.axis_tolerance_rad, 1e-12);

@@ -151,16 +151,21 @@ TEST_F(PlannerTest, UpsideDownUStopsWithinOneFrame) {
 TEST_F(PlannerTest, AWallBeyondTheStoppingDistanceCapsTheSpeed) {
   Planner p(params, vehicle);
   ASSERT_GT(warm_up(p, 6.85), 0);
-  CostGrid wall = with_wall_at(8.1);
+  // Stopping distance at 6.85 m/s: the response time (speed lag + dead time) at speed, then braking, then the
+  // front and the margin: 6.85 * 0.52 + 5.87 + 1.5 + 0.5 = 11.43 m.
+  const double t_r = vehicle.speed_lag_s + vehicle.actuation_delay_s;
+  const double stopping = 6.85 * t_r + 6.85 * 6.85 / (2.0 * params.speed.decel_mps2) + 1.5 + 0.5;
+  CostGrid wall = with_wall_at(stopping + 0.3);
   const PlanOutput& o = frame(p, wall, 6.85);
-  // Stopping distance at 6.85 m/s: 5.87 + 1.5 + 0.5 = 7.87 m < 8.15 m: no stop yet, but the kart may only go as
-  // fast as lets its front stop 0.5 m short of the wall: below the 7.15 m/s the acceleration limit allows.
+  // No stop yet, but the kart may only go as fast as lets its front stop 0.5 m short of the wall: below the
+  // speed the acceleration limit would allow.
   ASSERT_FALSE(o.stop) << o.stop_detail.data();
   const double room = o.diag.blocked_arc_m - 1.5 - 0.5;
-  EXPECT_LE(o.speed_mps, std::sqrt(2.0 * params.speed.decel_mps2 * room) + 1e-9);
+  const double a = params.speed.decel_mps2;
+  EXPECT_LE(o.speed_mps, a * (-t_r + std::sqrt(t_r * t_r + 2.0 * room / a)) + 1e-9);
   EXPECT_LT(o.speed_mps, 6.85 + 0.3 - 0.1);
   // Closer, within the stopping distance: the controlled stop.
-  CostGrid closer = with_wall_at(7.6);
+  CostGrid closer = with_wall_at(stopping - 0.5);
   EXPECT_EQ(frame(p, closer, 6.85).stop_reason, StopReason::dead_end);
 }
 
