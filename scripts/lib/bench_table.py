@@ -69,7 +69,7 @@ def main(folder, json_out, md_out):
                 round(rep["sim_time_s"] / rep["wall_time_s"], 2), "s/s", cmd)
         with open(os.path.join(lap_dir, "stderr.txt")) as f:
             for line in f:
-                m = re.search(r"latency last packet -> CAN frame over (\d+) revolutions: p50 (\d+) us, p99 (\d+) us, max (\d+) us", line)
+                m = re.search(r"latency last packet of a revolution -> CAN frame over (\d+) samples: p50 (\d+) us, p99 (\d+) us, max (\d+) us", line)
                 c = re.search(r"latency command sample in -> CAN frame written over (\d+) samples: p50 (\d+) us, p99 (\d+) us, max (\d+) us", line)
                 if c:
                     add("lap: command sample in -> CAN frame written p50 (driver)", int(c.group(2)), "us", cmd)

@@ -42,40 +42,30 @@ class LatencySamples {
 
 class LatencyTracker {
  public:
-  LatencyTracker() { samples_us_.reserve(kMaxSamples); }
   void on_cloud(std::uint32_t seq, std::int64_t last_packet_wall_ns) {
     std::lock_guard<std::mutex> lock(mutex_);
     ring_[seq % ring_.size()] = Entry{seq, last_packet_wall_ns};
   }
   void on_frame(std::uint32_t seq) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    const Entry& e = ring_[seq % ring_.size()];
-    if (e.seq != seq || e.stamp_ns == 0) return;  // not one of our clouds, or too old to be in the ring
-    const double us = static_cast<double>(clock::wall_ns() - e.stamp_ns) * 1e-3;
-    if (samples_us_.size() < kMaxSamples) samples_us_.push_back(us);
-    else samples_us_[count_ % kMaxSamples] = us;
-    ++count_;
+    std::int64_t stamp_ns = 0;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      const Entry& e = ring_[seq % ring_.size()];
+      if (e.seq != seq || e.stamp_ns == 0) return;  // not one of our clouds, or too old to be in the ring
+      stamp_ns = e.stamp_ns;
+    }
+    samples_.add(static_cast<double>(clock::wall_ns() - stamp_ns) * 1e-3);
   }
-  void log_summary() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (samples_us_.empty()) return;
-    std::vector<double> s = samples_us_;
-    std::sort(s.begin(), s.end());
-    auto q = [&](double p) { return s[std::min(s.size() - 1, static_cast<std::size_t>(p * (s.size() - 1) + 0.5))]; };
-    KART_LOG_INFO("driver", "latency last packet -> CAN frame over %zu revolutions: p50 %.0f us, p99 %.0f us, max %.0f us",
-                  s.size(), q(0.5), q(0.99), s.back());
-  }
+  void log_summary() { samples_.log_summary(); }
 
  private:
-  static constexpr std::size_t kMaxSamples = 100000;
   struct Entry {
     std::uint32_t seq = 0;
     std::int64_t stamp_ns = 0;
   };
   std::mutex mutex_;
   std::array<Entry, 256> ring_{};
-  std::vector<double> samples_us_;
-  std::uint64_t count_ = 0;
+  LatencySamples samples_{"last packet of a revolution -> CAN frame"};
 };
 
 }  // namespace kart::driver_participant
