@@ -47,14 +47,19 @@ def main(folder, json_out, md_out):
         for b in data.get("benchmarks", []):
             if b.get("run_type") == "aggregate" and b.get("aggregate_name") != "median":
                 continue
+            if b.get("run_type") == "iteration" and b.get("repetitions", 1) > 1:
+                continue  # the median of the repetitions stands for them
             name = group + ": " + b["name"]
             unit = b.get("time_unit", "ns")
             add(name + " (cpu time)", round(b["cpu_time"], 3), unit, cmd)
             for key, value in b.items():
                 if key in ("items_per_second",):
                     add(name + " items/s", round(value, 1), "1/s", cmd)
-                elif re.match(r"^(p50|p99|total_p50|total_p99|.*_p50_us|.*_p99_us|p50_us|p99_us|ns_per_point|packets_per_s)$", key):
-                    add(name + " " + key, round(value, 3), "us" if key.endswith("_us") else "", cmd)
+                elif key == "ns_per_point":
+                    # Google Benchmark stores a time counter in seconds.
+                    add(name + " ns per point", round(value * 1e9 if value < 1e-3 else value, 2), "ns", cmd)
+                elif re.match(r"^(.*_p50_us|.*_p99_us|p50_us|p99_us|max_us)$", key):
+                    add(name + " " + key, round(value, 3), "us", cmd)
 
     lap_dir = os.path.join(folder, "lap")
     if os.path.exists(os.path.join(lap_dir, "report.json")):
@@ -79,10 +84,49 @@ def main(folder, json_out, md_out):
                     add("lap: last packet of a revolution -> CAN frame p99 (driver)", int(m.group(3)), "us", cmd)
                     add("lap: last packet of a revolution -> CAN frame max (driver)", int(m.group(4)), "us", cmd)
 
+    root = os.path.dirname(os.path.abspath(md_out)) + "/"
+    for fig in figures:
+        fig["command"] = fig["command"].replace(root, "")
+
+    def find(pattern):
+        for fig in figures:
+            if re.search(pattern, fig["name"]):
+                return fig
+        return None
+
+    summary = []
+
+    def target(what, pattern, limit, better, unit, scale=1.0):
+        fig = find(pattern)
+        if not fig:
+            return
+        value = fig["value"] * scale
+        ok = value >= limit if better == "higher" else value <= limit
+        ratio = value / limit if limit else 0.0
+        shown = f"{value:,.0f}" if value >= 1000 else f"{value:.3g}"
+        summary.append(f"| {what} | {shown} {unit} | {'>=' if better == 'higher' else '<='} {limit:g} {unit} | "
+                       f"{'met' if ok else 'missed'} ({ratio:.2f} x the target) | `{fig['command']}` |")
+
+    target("VLP-16 decoding, one core", r"^decode: BM_DecodePacket items/s", 200000, "higher", "packets/s")
+    target("perception, VLP-16 frame, 200x200, fast path p50", r"cloud:0/cells:200/paper:0.* total_p50_us", 2000, "lower", "us")
+    target("perception, VLP-16 frame, 200x200, fast path p99", r"cloud:0/cells:200/paper:0.* total_p99_us", 4000, "lower", "us")
+    fast = find(r"cloud:0/cells:200/paper:0.* total_p50_us")
+    paper = find(r"cloud:0/cells:200/paper:1.* total_p50_us")
+    if fast and paper:
+        figures.append({"name": "perception: paper path / fast path, VLP-16 frame, 200x200, p50",
+                        "value": round(paper["value"] / fast["value"], 2), "unit": "x", "command": fast["command"],
+                        "machine": mach, "note": ""})
+        target("perception speed-up over the paper's path", r"paper path / fast path", 3.0, "higher", "x")
+    target("planner + control, 400x400 grid, p99", r"planner: BM_PlanGridSize/400 p99_us", 50, "lower", "us")
+    target("end to end: last packet -> CAN frame, p99 (lockstep lap)", r"last packet of a revolution -> CAN frame p99", 5000, "lower", "us")
+
     with open(json_out, "w") as f:
         json.dump(figures, f, indent=1)
     lines = ["# Benchmarks", "",
              "Written by `scripts/bench` (do not edit by hand). Machine: " + mach + ".", "",
+             "## Against the targets", "",
+             "| figure | value | target | verdict | command |", "|---|---:|---|---|---|"] + summary + ["",
+             "## Every figure", "",
              "| figure | value | unit | command |", "|---|---:|---|---|"]
     for fig in figures:
         lines.append(f"| {fig['name']} | {fig['value']} | {fig['unit']} | `{fig['command']}` |")
