@@ -21,6 +21,7 @@ const char* to_string(StopReason reason) {
     case StopReason::grid_stale: return "grid_stale";
     case StopReason::state_invalid: return "state_invalid";
     case StopReason::state_stale: return "state_stale";
+    case StopReason::no_boundary: return "no_boundary";
   }
   return "?";
 }
@@ -135,6 +136,13 @@ void Planner::scan_forward_region(const CostGrid& grid, Cell start) {
   }
   out_.diag.unknown_fraction = total > 0 ? double(unknown) / double(total) : 1.0;
   out_.diag.out_of_range_cells = static_cast<int>(bad);
+  // Is any track boundary in view at all? Every other cell of the whole grid is enough to find a blurred cone.
+  int max_cost = 0;
+  for (int r = 0; r < grid.rows && max_cost < 100; r += 2) {
+    const std::int8_t* row = grid.cost.data() + std::size_t(r) * grid.cols;
+    for (int c = 0; c < grid.cols; c += 2) max_cost = std::max<int>(max_cost, row[c] <= 100 ? row[c] : 0);
+  }
+  out_.diag.max_cost = max_cost;
 }
 
 void Planner::fill_path(const CostGrid& grid) {
@@ -233,6 +241,10 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
     quality_stop = StopReason::grid_unknown;
     set_detail("%.0f %% of the forward region unknown (limit %.0f %%)", 100.0 * d.unknown_fraction,
                100.0 * params_.safety.max_unknown_fraction);
+  } else if (d.max_cost < params_.safety.min_boundary_cost) {
+    // A track is bounded by cones: a grid without any is a kart that has lost the track, not a free road.
+    quality_stop = StopReason::no_boundary;
+    set_detail("no track boundary in view (highest cost %d, needs %d)", d.max_cost, params_.safety.min_boundary_cost);
   }
 
   // Dead end: the first blocked cell on the path against the stopping distance.

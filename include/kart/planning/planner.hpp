@@ -55,6 +55,7 @@ enum class StopReason : std::uint8_t {
   grid_stale,      ///< grid older than max_grid_age_s, from the future, or without a stamp
   state_invalid,   ///< non-finite speed or steering
   state_stale,     ///< vehicle state older than max_state_age_s or without a stamp
+  no_boundary,     ///< no cell of the grid reaches min_boundary_cost: no track boundary in view (lost)
 };
 const char* to_string(StopReason reason);
 
@@ -66,6 +67,7 @@ struct PlanDiagnostics {
   bool reached_grid_edge = false;
   int ties_equal_deviation = 0;
   double unknown_fraction = 0.0;      ///< in the forward region (unknown and out-of-range cells)
+  int max_cost = 0;                   ///< highest known cost in the grid (sampled every other cell)
   int out_of_range_cells = 0;         ///< values outside -1..100 in the forward region
   int blocked_index = -1;             ///< first path cell at or above blocked_cost_threshold, -1 if none
   double blocked_arc_m = 0.0;         ///< its arc length from the rear axle

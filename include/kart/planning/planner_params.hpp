@@ -31,6 +31,8 @@ struct SafetyParams {
 
   /// Largest fraction of unknown (or out-of-range) cells in the forward region before the grid is not trusted.
   double max_unknown_fraction = 0.5;
+  /// A grid whose highest cost stays below this shows no track boundary: the planner stops (cost 0..100).
+  int min_boundary_cost = 50;
   /// m. Half-width of the forward region around the start column: 3 m covers a 4.57 m wide track from anywhere
   /// on it.
   double forward_region_half_width_m = 3.0;

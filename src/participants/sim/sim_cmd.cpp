@@ -45,6 +45,7 @@ struct Options {
   std::string plot;
   std::string pcap;
   double timeout_s = 0.0;
+  double max_sim_time_s = 0.0;  // 0: from the config
   bool no_auto_arm = false;
   dds::DdsOptions dds;
 };
@@ -180,6 +181,7 @@ int run(const Options& o) {
   cfg.session.lockstep = o.lockstep;
   cfg.session.laps = o.laps;
   cfg.session.timeout_wall_s = o.timeout_s;
+  if (o.max_sim_time_s > 0) cfg.session.max_sim_time_s = o.max_sim_time_s;
   if (o.no_auto_arm) cfg.auto_arm = false;
 
   bool kart_cones = true;
@@ -297,6 +299,7 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       sub.add_option("--plot", o->plot, "write the lap picture (PNG) here");
       sub.add_option("--pcap", o->pcap, "also write the LiDAR packets to this pcap");
       sub.add_option("--timeout-s", o->timeout_s, "stop after this much wall-clock time");
+      sub.add_option("--max-sim-time-s", o->max_sim_time_s, "end the run after this much simulated time");
       sub.add_flag("--no-auto-arm", o->no_auto_arm, "do not arm the kart (re-arm request) when it stands latched");
       kart::dds::add_dds_options(sub, o->dds);
       return [o]() -> int { return kart::simulation::run(*o); };

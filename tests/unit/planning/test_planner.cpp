@@ -378,3 +378,34 @@ TEST_F(PlannerTest, ConfigRejectsUnknownKeysAndBadValues) {
 
 }  // namespace
 }  // namespace kart::planning
+
+namespace kart::planning {
+namespace {
+TEST(PlannerBoundaryTest, AGridWithoutAnyBoundaryStopsTheKart) {
+  // Off the track (or before any cone is in view) the grid is known and free everywhere: no walls, no valley.
+  // That is a lost kart, not an open road: a controlled stop, never a drive into the void.
+  const VehicleParams vehicle;
+  PlannerParams params;
+  Planner p(params, vehicle);
+  CostGrid free = testing::empty_grid(401, 201, 0.1, 0);
+  free.quality = GridQuality::ok;
+  VehicleStateInput s;
+  s.speed_mps = 5.0;
+  const std::int64_t now = 1'700'000'000'000'000'000LL;
+  s.stamp_ns = now;
+  free.stamp_ns = now;
+  const PlanOutput& o = p.step(free, s, now);
+  EXPECT_TRUE(o.stop);
+  EXPECT_EQ(o.stop_reason, StopReason::no_boundary) << o.stop_detail.data();
+  EXPECT_EQ(o.speed_mps, 0.0);
+  EXPECT_LT(o.accel_mps2, 0.0);
+  // One wall in view is enough to plan again (after the resume rule's clear frames).
+  testing::fill_box(free, -1.0, 15.0, 2.5, 2.8, 100);
+  for (int i = 0; i < params.safety.resume_clear_frames + 1; ++i) {
+    free.stamp_ns = s.stamp_ns = now + (i + 1) * 100'000'000LL;
+    p.step(free, s, free.stamp_ns);
+  }
+  EXPECT_NE(p.step(free, s, free.stamp_ns).stop_reason, StopReason::no_boundary);
+}
+}  // namespace
+}  // namespace kart::planning
