@@ -153,7 +153,6 @@ SpeedCommand SpeedPolicy::compute(const PathView& path, double measured_speed_mp
         v = std::min(v, params_.max_speed_mps * (1.0 - t * (1.0 - params_.slow_cost_speed_factor)));
       }
     }
-    if (path.arc_m[i] >= limits.slow_by_arc_m) v = std::min(v, limits.slow_speed_mps);
     // Stop points: the kart must stand still by stop_by_arc_m and, optionally, by the end of the path.
     double stop_by = limits.stop_by_arc_m;
     // (The paper's mode keeps its constant speed up to the seen horizon: only blocked cells stop it.)

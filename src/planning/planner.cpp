@@ -325,27 +325,6 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   // point the kart's front must stay short of.
   control::SpeedLimits limits;
   if (blocked) limits.stop_by_arc_m = d.blocked_arc_m - front_m - params_.safety.stop_margin_m;
-  // Fast mode never outruns what it sees: it can always stop its front short of the end of the seen path, by the
-  // same rule as before a blocked cell, so a wall that comes into view at the horizon is no emergency.
-  if (params_.speed.mode == control::SpeedMode::fast && params_.speed.brake_for_horizon && usable > 0)
-    limits.stop_by_arc_m = std::min(limits.stop_by_arc_m,
-                                    out_.path_arc_m[usable - 1] - front_m - params_.safety.stop_margin_m);
-  // Where the path steps sideways as far as the window allows for several rows in a row, the track turns more
-  // sharply than one row per step can follow: the path cannot show that corner's curvature, so the kart must be
-  // down to the speed of the tightest corner the planner is built for by then.
-  if (params_.speed.mode == control::SpeedMode::fast && params_.safety.corner_radius_m > 0.0) {
-    const int half = params_.expansion.check_width_cells / 2;
-    int run = 0;
-    for (std::size_t i = 1; i < usable; ++i) {
-      run = std::abs(out_.path_cells[i].col - out_.path_cells[i - 1].col) >= half ? run + 1 : 0;
-      if (run >= params_.safety.saturated_steps) {
-        limits.slow_by_arc_m = out_.path_arc_m[i - run];
-        limits.slow_speed_mps =
-            std::sqrt(vehicle_.max_lat_accel_mps2 * params_.speed.lat_accel_margin * params_.safety.corner_radius_m);
-        break;
-      }
-    }
-  }
   const control::PathView view{std::span<const control::PathPoint>(out_.path_base.data(), usable),
                                std::span<const double>(out_.path_arc_m.data(), usable),
                                std::span<const int>(path_costs_.data(), usable)};

@@ -17,8 +17,6 @@ void SafetyParams::validate() const {
   config::require_that(resume_clear_frames >= 1 && resume_clear_frames <= 100, w, "resume_clear_frames",
                        "must be in [1, 100] frames");
   config::require_that(min_boundary_cost >= 0 && min_boundary_cost <= 100, w, "min_boundary_cost", "must be in [0, 100]");
-  config::require_that(saturated_steps >= 1 && saturated_steps <= 100, w, "saturated_steps", "must be in [1, 100]");
-  config::require_that(corner_radius_m >= 0.0 && corner_radius_m <= 100.0, w, "corner_radius_m", "must be in [0, 100] m");
   config::require_that(std::isfinite(max_unknown_fraction) && max_unknown_fraction >= 0.0 &&
                            max_unknown_fraction <= 1.0,
                        w, "max_unknown_fraction", "must be in [0, 1]");
@@ -71,8 +69,6 @@ PlannerParams load_planner(config::Reader& r, const VehicleParams& vehicle) {
     c.get("resume_clear_frames", p.safety.resume_clear_frames);
     c.get("max_unknown_fraction", p.safety.max_unknown_fraction);
     c.get("min_boundary_cost", p.safety.min_boundary_cost);
-    c.get("saturated_steps", p.safety.saturated_steps);
-    c.get("corner_radius_m", p.safety.corner_radius_m);
     c.get("forward_region_half_width_m", p.safety.forward_region_half_width_m);
     c.finish();
   }

@@ -61,9 +61,6 @@ const char* to_string(SpeedMode mode);
 /// Where the kart must be stopped by, in arc length from the rear axle; infinity when nothing.
 struct SpeedLimits {
   double stop_by_arc_m = std::numeric_limits<double>::infinity();
-  /// From this arc on the kart must be at most `slow_speed_mps` (a corner sharper than the path can show).
-  double slow_by_arc_m = std::numeric_limits<double>::infinity();
-  double slow_speed_mps = std::numeric_limits<double>::infinity();
 };
 
 struct SpeedCommand {

@@ -33,10 +33,6 @@ struct SafetyParams {
   double max_unknown_fraction = 0.5;
   /// A grid whose highest cost stays below this shows no track boundary: the planner stops (cost 0..100).
   int min_boundary_cost = 50;
-  /// Fast mode: this many consecutive path steps at the window's full sideways reach mark a corner sharper than
-  /// the path can follow; the kart slows to the grip speed of corner_radius_m by there (0 radius: off).
-  int saturated_steps = 3;
-  double corner_radius_m = 5.0;
   /// m. Half-width of the forward region around the start column: 3 m covers a 4.57 m wide track from anywhere
   /// on it.
   double forward_region_half_width_m = 3.0;

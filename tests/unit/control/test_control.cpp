@@ -241,28 +241,3 @@ TEST(SpeedPolicyTest, ParamsAreValidatedAgainstTheVehicle) {
 
 }  // namespace
 }  // namespace kart::control
-
-namespace kart::control {
-namespace {
-TEST(SpeedPolicySlowPointTest, ACornerAheadThePathCannotShowBringsTheSpeedDownInTime) {
-  // A straight path, but from 4 m on the kart must be at most 5 m/s (a corner sharper than the path can follow):
-  // at 9 m/s it must already brake so that it reaches 5 m/s by then, and without the slow point it would not.
-  const VehicleParams v;
-  SpeedParams p;
-  SpeedPolicy sp(p, v, 400);
-  TestPath straight = make_path(19.0, 0.0, 19.0);
-  const double free_run = sp.compute(straight.view(), 9.0, {}).speed_mps;
-  SpeedLimits slow;
-  slow.slow_by_arc_m = 4.0;
-  slow.slow_speed_mps = 5.0;
-  SpeedPolicy sp2(p, v, 400);
-  const SpeedCommand c = sp2.compute(straight.view(), 9.0, slow);
-  EXPECT_GT(free_run, 9.0);
-  EXPECT_LT(c.speed_mps, 9.0);
-  // The profile is at most the slow speed from the slow point on.
-  const auto& prof = sp2.profile_mps();
-  for (std::size_t i = 0; i < prof.size(); ++i)
-    if (straight.view().arc_m[i] >= 4.0) EXPECT_LE(prof[i], 5.0 + 1e-9);
-}
-}  // namespace
-}  // namespace kart::control
