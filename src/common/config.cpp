@@ -54,7 +54,12 @@ Reader Reader::child(const std::string& key) {
 void Reader::finish() {
   if (!node_ || !node_.IsMap()) return;
   for (const auto& kv : node_) {
-    const std::string key = kv.first.as<std::string>();
+    if (!kv.first.IsScalar()) {
+      const int line = kv.first.Mark().line + 1;
+      throw ConfigError(where_ + (line > 0 ? " (line " + std::to_string(line) + ")" : std::string()) +
+                        ": a key must be a plain name, not a list or a map");
+    }
+    const std::string key = kv.first.Scalar();
     if (!used_.count(key)) {
       const int line = kv.first.Mark().line + 1;
       throw ConfigError(where_ + (line > 0 ? " (line " + std::to_string(line) + ")" : std::string()) +

@@ -30,6 +30,18 @@ TEST(ConfigTest, UnknownKeyIsRejectedWithItsName) {
   }
 }
 
+TEST(ConfigTest, AKeyThatIsNotAPlainNameIsRejectedNotACrash) {
+  // Found by the config fuzzer: a map used as a key.
+  auto r = kart::config::Reader::from_string("vehicle:\n  ? {a: 1}\n  : 2\n", "inline.yaml");
+  auto v = r.child("vehicle");
+  try {
+    kart::load_vehicle(v);
+    FAIL() << "a map key was accepted";
+  } catch (const kart::config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("a key must be a plain name"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ConfigTest, DegreesAreReadAsRadiansAndRangesAreChecked) {
   auto r = kart::config::Reader::from_string("vehicle:\n  max_steering_deg: 20\n", "inline.yaml");
   auto v = r.child("vehicle");
