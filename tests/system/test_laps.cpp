@@ -188,3 +188,25 @@ TEST_F(Laps, UpSaysWhichParticipantDied) {
 }
 
 }  // namespace
+
+namespace {
+TEST_F(Laps, RealTimeLapAfterTheOperatorArmsTheKart) {
+  // Real time (packets at the sensor's rate, the 0.15 s watchdog in force), and no automatic arming: the kart stays
+  // latched until `kart request rearm`, as on the real kart.
+  const std::string dir = kart::test::temp_dir("realtime");
+  kart::test::Process up({kart::test::kart_bin(), "up", "--sim", "--laps", "1", "--sim-arg=--no-auto-arm", "--domain",
+                          "48", "--timeout-s", "300", "--report", dir + "/report.json"});
+  ASSERT_TRUE(up.wait_for_text("waiting for the kart to be armed", 120s)) << up.err_text();
+  EXPECT_FALSE(up.wait_for_text("driving:", 2s)) << "the kart drove before anyone armed it";
+  const auto arm = kart::test::run({kart::test::kart_bin(), "request", "rearm", "--domain", "48"}, 60s);
+  ASSERT_EQ(arm.exit_code, 0) << arm.err;
+  const auto code = up.wait(300s);
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, 0) << up.err_text();
+  const std::string report = read_file(dir + "/report.json");
+  EXPECT_EQ(text(report, "result"), "completed") << report;
+  EXPECT_EQ(number(report, "cone_hits"), 0) << report;
+  EXPECT_FALSE(boolean(report, "lockstep"));
+  EXPECT_LE(number(report, "frames_dropped"), 0.05 * number(report, "frames")) << report;
+}
+}  // namespace

@@ -1,0 +1,77 @@
+// `kart request rearm|stop`: what an operator sends to the driver. A re-arm names the trip count the driver
+// reports in rt/kart/vehicle/state, so it is read from there first; the driver still applies its own rule
+// (standstill, fresh commands). A stop brakes the kart to a standstill and latches it.
+#include <atomic>
+#include <cstdio>
+
+#include "command.hpp"
+#include "framework/convert.hpp"
+#include "framework/shutdown.hpp"
+#include "framework/topics.hpp"
+#include "kart/common/clock.hpp"
+
+namespace kart::dds {
+namespace {
+
+struct RequestOptions {
+  std::string kind;
+  std::string reason = "operator request";
+  double timeout_s = 10.0;
+  DdsOptions dds;
+};
+
+int run_request(const RequestOptions& o) {
+  Shutdown::install();
+  Participant p(o.dds, "kart_request");
+  auto writer = p.make_writer<RequestTraits>(topic::kDriverRequest, type_name::kDriverRequest, profile::kRequestWriter);
+  std::atomic<std::int64_t> trips{-1};
+  std::atomic<int> stop_state{-1};
+  auto reader = p.make_reader<StateTraits>(topic::kVehicleState, type_name::kVehicleState, profile::kStateReader,
+                                           [&](const kart_msgs::msg::VehicleState& m,
+                                               const eprosima::fastdds::dds::SampleInfo&) {
+                                             trips.store(m.trip_count());
+                                             stop_state.store(m.stop_state());
+                                           });
+  const auto timeout = std::chrono::milliseconds(static_cast<int>(o.timeout_s * 1000));
+  if (!writer.wait_for_matched(1, timeout)) {
+    std::fprintf(stderr, "kart request: no driver is listening on %s\n", topic::kDriverRequest);
+    return 3;
+  }
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  if (o.kind == "rearm") {
+    while (trips.load() < 0 && std::chrono::steady_clock::now() < deadline) Shutdown::wait_for(std::chrono::milliseconds(20));
+    if (trips.load() < 0) {
+      std::fprintf(stderr, "kart request: no vehicle state from the driver: cannot name its trip count\n");
+      return 3;
+    }
+  }
+  kart_msgs::msg::DriverRequest req;
+  req.header().stamp(to_time(clock::wall_ns()));
+  req.kind(o.kind == "stop" ? 1 : 2);
+  req.trip_count(static_cast<std::uint32_t>(std::max<std::int64_t>(0, trips.load())));
+  req.requested_by("kart request");
+  req.reason(o.reason);
+  if (!writer.write(req)) {
+    std::fprintf(stderr, "kart request: the write failed\n");
+    return 1;
+  }
+  std::printf("sent %s (trip count %u); the driver's state: %s\n", o.kind.c_str(), req.trip_count(),
+              stop_state.load() == 0 ? "armed" : stop_state.load() == 1 ? "braking" : stop_state.load() == 2 ? "latched"
+                                                                                                               : "unknown");
+  (void)reader;
+  return 0;
+}
+
+}  // namespace
+}  // namespace kart::dds
+
+KART_REGISTER_COMMAND(kart::cli::CommandSpec{
+    "request", "ask the driver to stop (and latch) or to re-arm after a stop",
+    [](CLI::App& sub) -> kart::cli::Runner {
+      auto o = std::make_shared<kart::dds::RequestOptions>();
+      sub.add_option("kind", o->kind, "stop or rearm")->required()->check(CLI::IsMember({"stop", "rearm"}));
+      sub.add_option("--reason", o->reason, "logged by the driver")->capture_default_str();
+      sub.add_option("--timeout-s", o->timeout_s, "wait this long for the driver")->capture_default_str();
+      kart::dds::add_dds_options(sub, o->dds);
+      return [o]() -> int { return kart::dds::run_request(*o); };
+    }});
