@@ -325,6 +325,11 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   // point the kart's front must stay short of.
   control::SpeedLimits limits;
   if (blocked) limits.stop_by_arc_m = d.blocked_arc_m - front_m - params_.safety.stop_margin_m;
+  // Fast mode never outruns what it sees: it can always stop its front short of the end of the seen path, by the
+  // same rule as before a blocked cell, so a wall that comes into view at the horizon is no emergency.
+  if (params_.speed.mode == control::SpeedMode::fast && params_.speed.brake_for_horizon && usable > 0)
+    limits.stop_by_arc_m = std::min(limits.stop_by_arc_m,
+                                    out_.path_arc_m[usable - 1] - front_m - params_.safety.stop_margin_m);
   const control::PathView view{std::span<const control::PathPoint>(out_.path_base.data(), usable),
                                std::span<const double>(out_.path_arc_m.data(), usable),
                                std::span<const int>(path_costs_.data(), usable)};
