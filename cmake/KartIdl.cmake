@@ -6,7 +6,8 @@
 # folder of its own and only its four files are copied to <build>/idl_gen/pkg/msg/, which matches the include
 # lines fastddsgen writes (`#include "std_msgs/msg/Header.h"`).
 # Flags (see the README on Fast DDS pitfalls): -replace (else stale files are kept silently), -cs (else a member
-# `pose` of type `Pose` fails to parse), -typeros2 (ROS 2 type names: `pkg::msg::dds_::Name_`).
+# `pose` of type `Pose` fails to parse), -typeros2 (ROS 2 type names: `pkg::msg::dds_::Name_`), and -t with a
+# folder of its own: parallel runs sharing fastddsgen's default temporary folder overwrite each other's files.
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
 function(kart_generate_idl)
@@ -23,9 +24,10 @@ function(kart_generate_idl)
     file(GLOB_RECURSE idl_deps CONFIGURE_DEPENDS ${G_IDL_ROOT}/*.idl)
     add_custom_command(
       OUTPUT ${outputs}
-      COMMAND ${CMAKE_COMMAND} -E rm -rf ${scratch}
-      COMMAND ${CMAKE_COMMAND} -E make_directory ${scratch} ${out_dir}
-      COMMAND ${FASTDDSGEN} -replace -cs -typeros2 -I ${G_IDL_ROOT} -d ${scratch} ${G_IDL_ROOT}/${idl} > ${scratch}.log
+      COMMAND ${CMAKE_COMMAND} -E rm -rf ${scratch} ${scratch}.tmp
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${scratch} ${scratch}.tmp ${out_dir}
+      COMMAND ${FASTDDSGEN} -replace -cs -typeros2 -I ${G_IDL_ROOT} -t ${scratch}.tmp -d ${scratch} ${G_IDL_ROOT}/${idl}
+              > ${scratch}.log
       COMMAND ${CMAKE_COMMAND} -E copy_if_different ${scratch}/${name}.h ${scratch}/${name}.cxx
               ${scratch}/${name}PubSubTypes.h ${scratch}/${name}PubSubTypes.cxx ${out_dir}
       DEPENDS ${G_IDL_ROOT}/${idl} ${idl_deps}
