@@ -169,7 +169,6 @@ TEST_F(Laps, ATrackTheKartCannotFitInIsRefused) {
 }
 
 TEST_F(Laps, UpSaysWhichParticipantDied) {
-  const std::string dir = kart::test::temp_dir("died");
   kart::test::Process up({kart::test::kart_bin(), "up", "--sim", "--lockstep", "--laps", "50", "--domain", "47"});
   const auto started = up.wait_for_stderr("started perception (pid ", 60s);
   ASSERT_TRUE(started) << up.err_text();

@@ -73,8 +73,7 @@ std::uint8_t stop_state_of(can::WatchdogState s) {
 class LidarSide {
  public:
   LidarSide(const lidar::LidarParams& params, dds::Participant& participant, LatencyTracker& latency)
-      : params_(params),
-        receiver_(params.udp_address, params.udp_port, params.rcvbuf_bytes),
+      : receiver_(params.udp_address, params.udp_port, params.rcvbuf_bytes),
         builder_(params),
         latency_(latency) {
     writer_ = participant.make_writer<dds::CloudTraits>(dds::topic::kPoints, dds::type_name::kPointCloud2,
@@ -121,7 +120,6 @@ class LidarSide {
                   static_cast<unsigned long long>(receiver_.stats().oversize));
   }
 
-  lidar::LidarParams params_;
   lidar::UdpReceiver receiver_;
   lidar::RevolutionBuilder builder_;
   LatencyTracker& latency_;

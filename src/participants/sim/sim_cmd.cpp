@@ -225,9 +225,7 @@ int run(const Options& o) {
   dds::Participant participant(o.dds, "kart_sim");
   auto request_writer = participant.make_writer<dds::RequestTraits>(
       dds::topic::kDriverRequest, dds::type_name::kDriverRequest, dds::profile::kRequestWriter);
-  std::atomic<std::int64_t> rearm_for_trip{-1};
   std::atomic<std::int64_t> last_rearm_ns{0};
-  std::mutex request_mutex;
   auto state_reader = participant.make_reader<dds::StateTraits>(
       dds::topic::kVehicleState, dds::type_name::kVehicleState, dds::profile::kStateReader,
       [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
@@ -241,9 +239,7 @@ int run(const Options& o) {
         req.trip_count(m.trip_count());
         req.requested_by("kart_sim");
         req.reason("simulated operator: the kart stands latched");
-        std::lock_guard<std::mutex> lock(request_mutex);
         request_writer.write(req);
-        rearm_for_trip.store(m.trip_count());
       });
 
   Session session(cfg.session, vehicle, track, lidar_params.cut_azimuth_deg, std::move(bus), std::move(codec), packets);
