@@ -47,6 +47,8 @@ struct Options {
   double timeout_s = 0.0;
   double max_sim_time_s = 0.0;  // 0: from the config
   bool no_auto_arm = false;
+  double standstill_end_s = -1.0;  // < 0: from the config
+  std::string trace;
   dds::DdsOptions dds;
 };
 
@@ -115,6 +117,7 @@ SimConfig load_sim_config(const std::string& path) {
   r.finish();
   root.finish();
   config::require_that(s.step_s > 0 && s.step_s <= 0.02, path, "sim.step_s", "must be in (0, 0.02] s");
+  config::require_that(s.standstill_end_s >= 0, path, "sim.standstill_end_s", "must be >= 0 s (0: never end)");
   config::require_that(s.lockstep_latency_s >= 0 && s.lockstep_latency_s < 0.5, path, "sim.lockstep_latency_s",
                        "must be in [0, 0.5) s");
   return c;
@@ -183,6 +186,8 @@ int run(const Options& o) {
   cfg.session.timeout_wall_s = o.timeout_s;
   if (o.max_sim_time_s > 0) cfg.session.max_sim_time_s = o.max_sim_time_s;
   if (o.no_auto_arm) cfg.auto_arm = false;
+  if (o.standstill_end_s >= 0) cfg.session.standstill_end_s = o.standstill_end_s;
+  cfg.session.trace_path = o.trace;
 
   bool kart_cones = true;
   const sim::Track track = load_track(o.track, cfg, kart_cones);
@@ -297,6 +302,11 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       sub.add_option("--timeout-s", o->timeout_s, "stop after this much wall-clock time");
       sub.add_option("--max-sim-time-s", o->max_sim_time_s, "end the run after this much simulated time");
       sub.add_flag("--no-auto-arm", o->no_auto_arm, "do not arm the kart (re-arm request) when it stands latched");
+      sub.add_option("--standstill-end-s", o->standstill_end_s,
+                     "end the run when the kart has stood still this long after moving (0: never; default: config)")
+          ->check(CLI::Range(0.0, 3600.0));
+      sub.add_option("--trace", o->trace,
+                     "write the kart's state every 10 ms of sim time to this CSV (wall clock, pose, speed, command)");
       kart::dds::add_dds_options(sub, o->dds);
       return [o]() -> int { return kart::simulation::run(*o); };
     }});

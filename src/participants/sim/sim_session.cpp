@@ -52,6 +52,23 @@ Session::Session(const SessionParams& params, const VehicleParams& vehicle, cons
   const auto shapes = cone_shapes(track_, p_.use_tall_cones);
   lidar_.set_cones(shapes);
   model_.reset(track_.start, 0.0, 0.0);
+  if (!p_.trace_path.empty()) {
+    trace_.reset(std::fopen(p_.trace_path.c_str(), "w"));
+    if (!trace_) throw std::runtime_error("cannot write the trace file '" + p_.trace_path + "'");
+    // wall_s is CLOCK_REALTIME, so that a test can line the trace up with what it did (a fault at a known time).
+    std::fprintf(trace_.get(),
+                 "wall_s,sim_s,armed,x_m,y_m,yaw_rad,speed_mps,steering_rad,cmd_speed_mps,cmd_steering_rad,cmd_brake,"
+                 "distance_m,laps,cone_hits\n");
+  }
+}
+
+void Session::write_trace(const sim::KartState& s) {
+  last_trace_s_ = s.time_s;
+  const auto& sum = eval_.summary();
+  std::fprintf(trace_.get(), "%.6f,%.3f,%d,%.3f,%.3f,%.4f,%.3f,%.4f,%.3f,%.4f,%.3f,%.2f,%d,%d\n",
+               static_cast<double>(clock::wall_ns()) * 1e-9, s.time_s, armed_ ? 1 : 0, s.pose_map.x_m, s.pose_map.y_m,
+               s.pose_map.yaw_rad, s.speed_mps, s.steering_rad, last_command_.speed_mps, last_command_.steering_rad,
+               last_command_.brake, sum.distance_m, sum.laps_completed, sum.cone_hits);
 }
 
 void Session::step_model_to(double t_s) {
@@ -67,6 +84,7 @@ void Session::step_model_to(double t_s) {
       standstill_since_s_ = -1.0;
     }
     if (s.time_s - last_feedback_s_ >= p_.feedback_period_s - 1e-9) send_feedback(s.time_s);
+    if (trace_ && s.time_s - last_trace_s_ >= p_.trace_period_s - 1e-9) write_trace(s);
   }
 }
 
@@ -100,6 +118,7 @@ void Session::receive_frames(double sim_now_s, bool lockstep, bool counts_as_ans
     a.brake = cmd.brake_fraction;
     const double apply_s = lockstep ? sim_now_s + p_.lockstep_latency_s : model_.time_s();
     model_.command(a, apply_s);
+    last_command_ = a;
     ++commands_applied_;
     if (cmd.mode == can::DriveMode::autonomous && !armed_) {
       armed_ = true;
@@ -130,7 +149,8 @@ bool Session::finished(std::string& why) const {
     why = "reached the end of the open track";
     return true;
   }
-  if (armed_ && standstill_since_s_ >= 0 && model_.time_s() - standstill_since_s_ >= p_.standstill_end_s) {
+  if (armed_ && p_.standstill_end_s > 0 && standstill_since_s_ >= 0 &&
+      model_.time_s() - standstill_since_s_ >= p_.standstill_end_s) {
     why = "stopped";
     return true;
   }
@@ -159,6 +179,7 @@ sim::RunReport Session::run(const std::function<bool()>& stop,
     const std::int64_t now = clock::mono_ns();
     if (now - last_progress_ns < 1'000'000'000LL) return;
     last_progress_ns = now;
+    if (trace_) std::fflush(trace_.get());
     const auto& s = eval_.summary();
     char line[256];
     std::snprintf(line, sizeof line, "%s lap %d/%d, %.1f m, %.2f m/s, sim %.1f s, %lld frames (%lld dropped)",
@@ -225,6 +246,7 @@ sim::RunReport Session::run(const std::function<bool()>& stop,
     }
   }
   if (why.empty()) why = "interrupted";
+  if (trace_) std::fflush(trace_.get());
 
   sim::RunReport r;
   sim::fill_from_summary(r, track_, eval_.summary());

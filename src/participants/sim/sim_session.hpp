@@ -7,6 +7,7 @@
 // advances. Results do not depend on how fast the machine is. Real time: packets go out at the sensor's rate
 // and commands apply when they arrive.
 #include <cstdint>
+#include <cstdio>
 #include <functional>
 #include <memory>
 #include <string>
@@ -33,7 +34,9 @@ struct SessionParams {
   double step_s = 0.005;                 ///< model and lap-evaluation step
   double max_sim_time_s = 600.0;         ///< ends the run (a kart that never finishes)
   double timeout_wall_s = 0.0;           ///< ends the run after this much wall time (0: none)
-  double standstill_end_s = 3.0;         ///< a kart at a standstill this long after moving ends the run
+  double standstill_end_s = 3.0;         ///< a kart at a standstill this long after moving ends the run (0: never)
+  std::string trace_path;                ///< write the kart's state every trace_period_s here (CSV); empty: none
+  double trace_period_s = 0.01;
   double open_track_end_margin_m = 2.0;  ///< an open track ends this close to its end
   bool use_tall_cones = true;            ///< kart cones (0.7 m) instead of Formula Student cones (0.325 m)
   sim::LidarSimParams lidar;
@@ -63,6 +66,7 @@ class Session {
   void receive_frames(double sim_now_s, bool lockstep, bool counts_as_answer);
   void step_model_to(double t_s);
   void send_feedback(double t_s);
+  void write_trace(const sim::KartState& s);
   bool finished(std::string& why) const;
 
   SessionParams p_;
@@ -89,6 +93,9 @@ class Session {
   std::uint64_t commands_applied_ = 0;
   std::uint64_t bad_frames_ = 0;
   std::vector<double> latencies_ms_;
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> trace_{nullptr, &std::fclose};
+  double last_trace_s_ = -1.0;
+  sim::ActuatorCommand last_command_{};
   std::int64_t last_revolution_sent_ns_ = 0;
 };
 
