@@ -48,3 +48,8 @@ perception:
     max_downsample: 4
     valley_cost: 20            # a wide, low blur keeps the valley floor sloping to the middle between thin walls
     valley_gain: 0.25            # its sigma = 0.25 * track width
+    link_cones: true             # join neighbouring cones of a boundary before the blur (walls across the rows)
+    link_spacing_gain: 1.5       # a link is shorter than 1.5 x the cone spacing,
+    link_width_fraction: 0.85    # than 0.85 x the track width (never across the track)
+    link_max_m: 4.0              # and than 4 m
+    link_cost: 100               # a link tops the middle of its gap up to this cost (no more than is missing)

@@ -35,6 +35,13 @@ double median_of(double* values, int n) {
   return values[n / 2];
 }
 
+/// The value below which a share `q` of the values lie (nearest rank).
+double quantile_of(double* values, int n, double q) {
+  const int k = std::clamp(static_cast<int>(q * n), 0, n - 1);
+  std::nth_element(values, values + k, values + n);
+  return values[k];
+}
+
 double point_segment_distance(double px, double py, double ax, double ay, double bx, double by) {
   const double vx = bx - ax, vy = by - ay;
   const double len2 = vx * vx + vy * vy;
@@ -60,8 +67,16 @@ struct CostBlur::Impl {
   double width_m = 0.0, spacing_m = 0.0;
 
   std::vector<float> weights;  // per occupied cell
+  // Cone links: the cones of the whole grid, and the occupied cells plus the cells of the links with their weights.
+  cv::Mat all_labels, all_stats, all_centroids;
+  std::array<Cone, kMaxCones> grid_cones{};
+  std::array<std::array<int, 2>, kMaxCones> nearest{};
+  std::vector<std::uint32_t> linked_cells;
+  std::vector<float> linked_weights;
 
   TrackEstimate estimate(const cv::Mat& occ8);
+  int add_links(const cv::Mat& occ8, const std::vector<std::uint32_t>& occupied, double max_link_m, double sx,
+                double sy);
   void blur(const std::vector<std::uint32_t>& occupied, double sigma_along_cells, double sigma_across_cells);
 };
 
@@ -151,9 +166,88 @@ TrackEstimate CostBlur::Impl::estimate(const cv::Mat& occ8) {
   }
   if (nw >= 2) {
     est.width_valid = true;
-    est.width_m = median_of(samples.data(), nw);
+    // A lower quantile, not the median: beside a hairpin's other leg (or any parallel stretch of track) the cones
+    // of the far walls are also "on the other side", and their distances would widen the estimate, thickening
+    // the walls just where the kart has least room.
+    est.width_m = quantile_of(samples.data(), nw, 0.3);
   }
   return est;
+}
+
+int CostBlur::Impl::add_links(const cv::Mat& occ8, const std::vector<std::uint32_t>& occupied, double max_link_m,
+                              double sx, double sy) {
+  linked_cells.assign(occupied.begin(), occupied.end());
+  linked_weights.assign(weights.begin(), weights.end());
+  const int n_labels = cv::connectedComponentsWithStats(occ8, all_labels, all_stats, all_centroids, 8, CV_32S);
+  const double cell_area_m2 = resolution_m * resolution_m;
+  int n = 0;
+  for (int i = 1; i < n_labels && n < kMaxCones; ++i) {
+    const int area = all_stats.at<int>(i, cv::CC_STAT_AREA);
+    if (area * cell_area_m2 > params.max_cone_area_m2) continue;  // a wall or a vehicle: no gaps to close
+    const double col = all_centroids.at<double>(i, 0), row = all_centroids.at<double>(i, 1);
+    bool merged = false;
+    for (int j = 0; j < n && !merged; ++j) {
+      const double dr = (grid_cones[j].fwd_m - row) * resolution_m, dc = (grid_cones[j].left_m - col) * resolution_m;
+      if (dr * dr + dc * dc < params.cone_merge_distance_m * params.cone_merge_distance_m) {
+        const double w = grid_cones[j].area + area;
+        grid_cones[j].fwd_m = (grid_cones[j].fwd_m * grid_cones[j].area + row * area) / w;
+        grid_cones[j].left_m = (grid_cones[j].left_m * grid_cones[j].area + col * area) / w;
+        grid_cones[j].area = w;
+        merged = true;
+      }
+    }
+    // Here fwd_m / left_m hold the centroid's row / column (cells).
+    if (!merged) grid_cones[n++] = Cone{row, col, static_cast<double>(area)};
+  }
+  // The two nearest cones of each cone.
+  for (int i = 0; i < n; ++i) {
+    double d1 = 1e18, d2 = 1e18;
+    int n1 = -1, n2 = -1;
+    for (int j = 0; j < n; ++j) {
+      if (j == i) continue;
+      const double dr = grid_cones[j].fwd_m - grid_cones[i].fwd_m, dc = grid_cones[j].left_m - grid_cones[i].left_m;
+      const double d = dr * dr + dc * dc;
+      if (d < d1) {
+        d2 = d1, n2 = n1;
+        d1 = d, n1 = j;
+      } else if (d < d2) {
+        d2 = d, n2 = j;
+      }
+    }
+    nearest[i] = {n1, n2};
+  }
+  const double max_cells = max_link_m / resolution_m;
+  int links = 0;
+  for (int i = 0; i < n; ++i) {
+    for (int j : nearest[i]) {
+      if (j <= i) continue;  // each pair once (and -1: none)
+      if (nearest[j][0] != i && nearest[j][1] != i) continue;  // not mutual
+      const double r0 = grid_cones[i].fwd_m, c0 = grid_cones[i].left_m;
+      const double dr = grid_cones[j].fwd_m - r0, dc = grid_cones[j].left_m - c0;
+      const double len = std::sqrt(dr * dr + dc * dc);
+      if (len > max_cells || len < 1.0) continue;
+      // The two cones alone give 2 * peak * exp(-len^2 q / 8) at the link's middle, q = u' S^-1 u for the blur's
+      // covariance S (sy^2 along the rows, sx^2 across) and the link's direction u: enough along the rows, where
+      // the blur is wide, too little across them. The link adds what is missing up to link_cost; a line of
+      // weight lambda per cell gives peak * lambda * sqrt(2 pi / q) on its axis.
+      const double q = (dr * dr / (sy * sy) + dc * dc / (sx * sx)) / (len * len);
+      const double from_cones = 2.0 * params.cell_peak_cost * std::exp(-len * len * q / 8.0);
+      const double missing = params.link_cost - from_cones;
+      if (missing <= 0.0) continue;
+      const double per_cell = missing / (params.cell_peak_cost * std::sqrt(kTwoPi / q));
+      const int n_samples = static_cast<int>(std::ceil(len));
+      const float w = static_cast<float>(per_cell * len / n_samples);
+      for (int k = 1; k < n_samples; ++k) {
+        const double t = static_cast<double>(k) / n_samples;
+        const int r = static_cast<int>(std::lround(r0 + t * dr)), c = static_cast<int>(std::lround(c0 + t * dc));
+        if (r < 0 || r >= rows || c < 0 || c >= cols) continue;
+        linked_cells.push_back(static_cast<std::uint32_t>(r * cols + c));
+        linked_weights.push_back(w);
+      }
+      ++links;
+    }
+  }
+  return links;
 }
 
 void CostBlur::Impl::blur(const std::vector<std::uint32_t>& occupied, double sigma_along_cells, double sigma_across_cells) {
@@ -164,7 +258,7 @@ void CostBlur::Impl::blur(const std::vector<std::uint32_t>& occupied, double sig
   if (f == 1) {
     occupancy_f.setTo(0.f);
     for (std::size_t k = 0; k < occupied.size(); ++k) {
-      occupancy_f.ptr<float>(static_cast<int>(occupied[k] / cols))[occupied[k] % cols] = weights[k];
+      occupancy_f.ptr<float>(static_cast<int>(occupied[k] / cols))[occupied[k] % cols] += weights[k];
     }
     cv::GaussianBlur(occupancy_f, blurred, cv::Size(0, 0), sigma_across_cells, sigma_along_cells, cv::BORDER_CONSTANT);
     return;
@@ -261,7 +355,17 @@ void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_
   } else {
     std::fill(m.weights.begin(), m.weights.end(), 1.f);
   }
-  m.blur(occupied, sy, sx);
+  if (auto_tune && p.link_cones) {
+    const double max_link_m = std::min({p.link_spacing_gain * result.cone_spacing_m,
+                                        p.link_width_fraction * result.track_width_m, p.link_max_m});
+    result.cone_links = m.add_links(occ8, occupied, max_link_m, sx, sy);
+    // The blur reads `weights` in step with the cells it is given.
+    std::swap(m.weights, m.linked_weights);
+    m.blur(m.linked_cells, sy, sx);
+    std::swap(m.weights, m.linked_weights);
+  } else {
+    m.blur(occupied, sy, sx);
+  }
   const float gain = static_cast<float>(p.cell_peak_cost * kTwoPi * sx * sy);
   for (int r = 0; r < m.rows; ++r) {
     const float* src = m.blurred.ptr<float>(r);

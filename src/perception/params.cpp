@@ -75,6 +75,12 @@ void PerceptionParams::validate() const {
   require_that(blur.max_downsample >= 1 && blur.max_downsample <= 8, w, "blur.max_downsample", "must be in [1, 8]");
   require_that(blur.valley_cost >= 0.0 && blur.valley_cost <= 60.0, w, "blur.valley_cost", "must be in [0, 60]");
   require_that(blur.valley_gain > 0.0 && blur.valley_gain <= 1.0, w, "blur.valley_gain", "must be in (0, 1]");
+  require_that(blur.link_spacing_gain > 1.0 && blur.link_spacing_gain <= 3.0, w, "blur.link_spacing_gain",
+               "must be in (1, 3]: a link must reach the next cone but not the one after it");
+  require_that(blur.link_width_fraction > 0.0 && blur.link_width_fraction < 1.0, w, "blur.link_width_fraction",
+               "must be in (0, 1): a link must never reach across the track");
+  require_that(blur.link_max_m > 0.0 && blur.link_max_m <= 10.0, w, "blur.link_max_m", "must be in (0, 10] m");
+  require_that(blur.link_cost > 0.0 && blur.link_cost <= 200.0, w, "blur.link_cost", "must be in (0, 200]");
 }
 
 PerceptionParams load_perception(config::Reader& r) {
@@ -140,6 +146,11 @@ PerceptionParams load_perception(config::Reader& r) {
     c.get("max_downsample", p.blur.max_downsample);
     c.get("valley_cost", p.blur.valley_cost);
     c.get("valley_gain", p.blur.valley_gain);
+    c.get("link_cones", p.blur.link_cones);
+    c.get("link_spacing_gain", p.blur.link_spacing_gain);
+    c.get("link_width_fraction", p.blur.link_width_fraction);
+    c.get("link_max_m", p.blur.link_max_m);
+    c.get("link_cost", p.blur.link_cost);
     c.finish();
   }
   r.finish();
@@ -184,7 +195,9 @@ std::string describe(const PerceptionParams& p) {
     << ", window_m: " << p.blur.window_m << ", smoothing: " << p.blur.smoothing
     << ", max_cone_area_m2: " << p.blur.max_cone_area_m2 << ", cone_merge_distance_m: " << p.blur.cone_merge_distance_m
     << ", max_downsample: " << p.blur.max_downsample << ", valley_cost: " << p.blur.valley_cost
-    << ", valley_gain: " << p.blur.valley_gain << "}\n";
+    << ", valley_gain: " << p.blur.valley_gain << ", link_cones: " << (p.blur.link_cones ? "true" : "false")
+    << ", link_spacing_gain: " << p.blur.link_spacing_gain << ", link_width_fraction: " << p.blur.link_width_fraction
+    << ", link_max_m: " << p.blur.link_max_m << ", link_cost: " << p.blur.link_cost << "}\n";
   return o.str();
 }
 

@@ -250,6 +250,7 @@ bool Pipeline::process(const PointCloud& cloud_lidar, CostGrid& grid, FrameStats
   stats.sigma_across_m = br.sigma_across_m;
   stats.track_width_m = br.track_width_m;
   stats.cone_spacing_m = br.cone_spacing_m;
+  stats.cone_links = br.cone_links;
   stats.blur_measured = br.measured;
   const std::int64_t t4 = clock::mono_ns();
   stats.blur_ns = t4 - t3;

@@ -60,6 +60,7 @@ struct BlurResult {
   double track_width_m = 0.0;
   double cone_spacing_m = 0.0;
   bool measured = false;
+  int cone_links = 0;  ///< cone pairs joined before the blur
 };
 
 /// Track width and cone spacing from cone-sized blobs of the occupancy grid (cells, lidar-relative).

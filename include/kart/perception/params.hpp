@@ -117,6 +117,19 @@ struct BlurParams {
   double valley_cost = 20.0;
   /// sigma of the valley blur = valley_gain * track width (m).
   double valley_gain = 0.25;
+  /// Fast mode: join neighbouring cones of one boundary by a line before the blur, so that a wall stays closed
+  /// whichever way it runs through the grid (the blur is widest along the rows; a wall that runs across them, the
+  /// outer wall of a corner ahead, would otherwise keep gaps the width of the cone spacing). Two cones are joined
+  /// when each is one of the other's two nearest cones and they are closer than the smallest of
+  /// link_spacing_gain * cone spacing, link_width_fraction * track width and link_max_m: cones across the track
+  /// are at least a track width apart, so they are never joined while the spacing is below the width.
+  bool link_cones = true;
+  double link_spacing_gain = 1.5;
+  double link_width_fraction = 0.85;
+  double link_max_m = 4.0;
+  /// Cost a link brings the middle of its gap up to: it adds only what the two cones' blur leaves missing there
+  /// (nothing along the rows, where the blur is wide; most across them), so walls do not thicken.
+  double link_cost = 100.0;
 };
 
 struct PerceptionParams {

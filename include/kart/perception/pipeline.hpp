@@ -48,6 +48,7 @@ struct FrameStats {
   double sigma_across_m = 0.0;      ///< blur used across the track (grid columns)
   double track_width_m = 0.0;       ///< smoothed estimate (auto_tune), else the configured default
   double cone_spacing_m = 0.0;
+  int cone_links = 0;               ///< neighbouring cones joined into walls before the blur (fast mode)
   bool blur_measured = false;       ///< the estimates were updated from this frame
   GridQuality quality = GridQuality::empty;
   const char* reason = "";

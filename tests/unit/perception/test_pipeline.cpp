@@ -334,6 +334,45 @@ TEST(AutoTunedBlur, FixedPaperBlurLeavesGapsOnAFormulaStudentTrack) {
   EXPECT_LT(least, 90);
 }
 
+TEST(ConeLinks, AWallAcrossTheRowsIsClosedAndTheTrackStaysOpen) {
+  // The outer wall of a corner ahead runs across the grid's rows, where the blur is narrowest: cones 3 m apart in a
+  // line 8 m ahead, from 4.5 m left to 4.5 m right, beyond the end of the two side walls of a 6 m track. Linking
+  // closes the line's gaps; it never joins the two side walls (6 m apart, more than the width limit), so the track
+  // between them stays open.
+  for (bool link : {false, true}) {
+    PerceptionParams params = defaults_from_profile();
+    params.blur.link_cones = link;
+    Pipeline pipe(params, kTBaseLidar);
+    CostGrid grid;
+    FrameStats stats;
+    SceneSpec s;
+    s.cones = synthetic::straight_track(6.0, 3.0, -6.0, 4.0, false);
+    for (double y = -4.5; y <= 4.6; y += 3.0) s.cones.push_back(synthetic::Cone{8.6, y});
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      s.seed = seed;
+      ASSERT_TRUE(pipe.process(synthetic::render(s).cloud_lidar, grid, stats)) << stats.reason;
+    }
+    int least_on_line = 100;
+    double least_y = 0.0;
+    for (double y = -4.0; y <= 4.0; y += 0.1) {
+      const int c = max_cost_near(grid, 8.6, y, 0.2);
+      if (c < least_on_line) least_on_line = c, least_y = y;
+    }
+    int most_on_centreline = 0;
+    for (double x = 0.6 + 1.0; x <= 6.0; x += 0.1)
+      most_on_centreline = std::max(most_on_centreline, static_cast<int>(grid.at(grid.row_of(x), grid.col_of(0.0))));
+    if (link) {
+      EXPECT_GE(stats.cone_links, 3);
+      EXPECT_GE(least_on_line, 80) << "a gap in the wall across the rows stays open at y " << least_y << " ("
+                                   << stats.cone_links << " links, width " << stats.track_width_m << " m)";
+      EXPECT_LE(most_on_centreline, 40) << "a link joined the two side walls across the track";
+    } else {
+      EXPECT_EQ(stats.cone_links, 0);
+      EXPECT_LT(least_on_line, 60) << "without links the gaps should be open (the reason for linking)";
+    }
+  }
+}
+
 // --- bad input ---
 
 TEST(PerceptionBadInput, EmptyCloudGivesAnEmptyGrid) {
