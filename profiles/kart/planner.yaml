@@ -12,6 +12,11 @@ planner:
     max_expansions: 190          # 19 m ahead at 0.1 m cells (the grid sees 20 m ahead of the LiDAR)
     tie_rule: lower_neighbourhood  # lower_neighbourhood | previous_step | start_column
     unknown_cost: 100            # cost of unknown (-1) cells: as bad as an obstacle
+    follow_turns: true           # fast: the expansion turns its axis with the path (hairpins); false = the paper
+    turn_window_cells: 10        # the axis turns when the last 10 steps head
+    turn_angle_deg: 55.0         # more than 55 deg away from it,
+    turn_probe_cells: 30         # or when the next 3 m straight on cost more than
+    turn_probe_ratio: 0.5        # twice the next 3 m to one side
   pure_pursuit:
     lookahead: speed_scheduled   # goal (the paper: pursue the goal point) | speed_scheduled
     lookahead_gain_s: 1.0          # lookahead = 1 s of travel: long enough to damp the steering lag

@@ -1,6 +1,7 @@
 #include "kart/planning/expansion_planner.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 
@@ -22,6 +23,13 @@ void ExpansionParams::validate() const {
   config::require_that(max_expansions >= 1 && max_expansions <= 10000, w, "max_expansions",
                        "must be in [1, 10000] rows");
   config::require_that(unknown_cost >= 0 && unknown_cost <= 1000, w, "unknown_cost", "must be in [0, 1000]");
+  config::require_that(turn_window_cells >= 2 && turn_window_cells <= 100, w, "turn_window_cells",
+                       "must be in [2, 100] cells");
+  config::require_that(turn_probe_cells >= 1 && turn_probe_cells <= 1000, w, "turn_probe_cells",
+                       "must be in [1, 1000] cells");
+  config::require_that(turn_probe_ratio > 0.0 && turn_probe_ratio < 1.0, w, "turn_probe_ratio", "must be in (0, 1)");
+  config::require_that(turn_angle_deg > 45.0 && turn_angle_deg < 90.0, w, "turn_angle_deg",
+                       "must be in (45, 90) deg: past 45 deg another axis is nearer, at 90 the window cannot follow");
 }
 
 ExpansionParams load_expansion(config::Reader& r) {
@@ -35,6 +43,11 @@ ExpansionParams load_expansion(config::Reader& r) {
   else if (rule == "start_column") p.tie_rule = TieRule::start_column;
   else r.fail("tie_rule", "must be lower_neighbourhood, previous_step or start_column, got '" + rule + "'");
   r.get("unknown_cost", p.unknown_cost);
+  r.get("follow_turns", p.follow_turns);
+  r.get("turn_window_cells", p.turn_window_cells);
+  r.get("turn_angle_deg", p.turn_angle_deg);
+  r.get("turn_probe_cells", p.turn_probe_cells);
+  r.get("turn_probe_ratio", p.turn_probe_ratio);
   r.finish();
   p.validate();
   return p;
@@ -142,6 +155,102 @@ void expansion_plan(const CostGrid& grid, Cell start, int row_step, const Expans
     out.cells.push_back(prev);
     out.costs.push_back(least);
     ++out.steps;
+  }
+  finish(grid, params, out);
+}
+
+void turning_expansion_plan(const CostGrid& grid, Cell start, const ExpansionParams& params, ExpansionPath& out) {
+  check_inputs(grid, start, +1);
+  begin(grid, start, params, out);
+  const int half = params.check_width_cells / 2;
+  const int uc = params.unknown_cost;
+  auto cost_at = [&](int r, int c) { return grid.inside(r, c) ? planning_cost(grid.at(r, c), uc) : uc; };
+  const double tan_turn = std::tan(params.turn_angle_deg * M_PI / 180.0);
+  // Sum of the costs of the next turn_probe_cells cells straight along (dr, dc); -1 if that leaves the grid.
+  auto probe = [&](const Cell& from, int dr, int dc) -> long {
+    long sum = 0;
+    for (int k = 1; k <= params.turn_probe_cells; ++k) {
+      const int r = from.row + k * dr, c = from.col + k * dc;
+      if (!grid.inside(r, c)) return -1;
+      sum += planning_cost(grid.at(r, c), uc);
+    }
+    return sum;
+  };
+  int ar = 1, ac = 0;  // marching direction (rows, cols)
+  int last_turn = 0;   // step of the last turn of the axis
+  Cell prev = start;
+  int prev_dir = 0;
+  while (out.steps < params.max_expansions) {
+    // The window: cells base + k * (pr, pc), k in [-half, half], across the marching direction.
+    const int br = prev.row + ar, bc = prev.col + ac;
+    const int pr = ac != 0 ? 1 : 0, pc = ar != 0 ? 1 : 0;
+    if ((ar != 0 && (br < 0 || br >= grid.rows)) || (ac != 0 && (bc < 0 || bc >= grid.cols))) break;
+    int k0 = -half, k1 = half;
+    if (pr) {
+      k0 = std::max(k0, -br);
+      k1 = std::min(k1, grid.rows - 1 - br);
+    } else {
+      k0 = std::max(k0, -bc);
+      k1 = std::min(k1, grid.cols - 1 - bc);
+    }
+    int least = std::numeric_limits<int>::max();
+    for (int k = k0; k <= k1; ++k) least = std::min(least, cost_at(br + k * pr, bc + k * pc));
+    int chosen = 0;
+    for (int d = 0; d <= half; ++d) {
+      const bool l_ok = -d >= k0 && cost_at(br - d * pr, bc - d * pc) == least;
+      const bool r_ok = d > 0 && d <= k1 && cost_at(br + d * pr, bc + d * pc) == least;
+      if (!l_ok && !r_ok) continue;
+      if (l_ok && r_ok) {
+        ++out.ties_equal_deviation;
+        // Lower neighbourhood: the window around each candidate, in its line and the next one.
+        long sum_l = 0, sum_r = 0;
+        for (int step = 0; step <= 1; ++step) {
+          for (int j = -half; j <= half; ++j) {
+            sum_l += cost_at(br + step * ar + (j - d) * pr, bc + step * ac + (j - d) * pc);
+            sum_r += cost_at(br + step * ar + (j + d) * pr, bc + step * ac + (j + d) * pc);
+          }
+        }
+        int side = sum_l < sum_r ? -1 : (sum_r < sum_l ? 1 : prev_dir);
+        if (side == 0) side = -1;
+        chosen = side * d;
+      } else {
+        chosen = l_ok ? -d : d;
+      }
+      break;
+    }
+    if (chosen != 0) prev_dir = chosen < 0 ? -1 : 1;
+    prev = Cell{br + chosen * pr, bc + chosen * pc};
+    out.cells.push_back(prev);
+    out.costs.push_back(least);
+    ++out.steps;
+    // Turn the axis when the path has left it by more than the turn angle over the last window of steps, or
+    // when marching straight on along it is much costlier than marching to one side (the far wall of a corner:
+    // every cell of the next line costs the same there, so the step rule alone never moves sideways).
+    const int w = params.turn_window_cells;
+    if (out.steps - last_turn >= w) {
+      const Cell& back = out.cells[out.cells.size() - 1 - static_cast<std::size_t>(w)];
+      const int vr = prev.row - back.row, vc = prev.col - back.col;
+      const int along = vr * ar + vc * ac, across = vr * pr + vc * pc;
+      int sign = 0;
+      if (std::abs(across) > tan_turn * std::max(along, 0)) {
+        sign = across > 0 ? 1 : -1;
+      } else {
+        const long ahead = probe(prev, ar, ac);
+        if (ahead >= 0) {
+          const long left = probe(prev, -pr, -pc), right = probe(prev, pr, pc);
+          const long side_cost = left < 0 ? right : (right < 0 ? left : std::min(left, right));
+          if (side_cost >= 0 && side_cost < params.turn_probe_ratio * ahead &&
+              ahead - side_cost > static_cast<long>(params.turn_probe_cells) * 10)
+            sign = side_cost == left ? -1 : 1;
+        }
+      }
+      if (sign != 0) {
+        ar = sign * pr;
+        ac = sign * pc;
+        prev_dir = 0;
+        last_turn = out.steps;
+      }
+    }
   }
   finish(grid, params, out);
 }

@@ -220,7 +220,8 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
                           grid.seq, d.out_of_range_cells);
   }
   // The path is planned on every well-formed grid (viewers see it); a command only comes from a clear one.
-  expansion_plan(grid, start, +1, params_.expansion, path_);
+  if (params_.expansion.follow_turns) turning_expansion_plan(grid, start, params_.expansion, path_);
+  else expansion_plan(grid, start, +1, params_.expansion, path_);
   d.expansions = path_.steps;
   d.reached_grid_edge = path_.reached_grid_edge;
   d.ties_equal_deviation = path_.ties_equal_deviation;

@@ -60,6 +60,17 @@ struct ExpansionParams {
   TieRule tie_rule = TieRule::lower_neighbourhood;
   /// Cost given to unknown cells (-1) and to out-of-range values: 100 = as bad as an obstacle.
   int unknown_cost = 100;
+  /// Fast mode: the expansion turns its marching axis with the path (turning_expansion_plan). Off: the paper's
+  /// row-by-row expansion, which cannot follow a turn of more than about 80 degrees (a hairpin).
+  bool follow_turns = false;
+  /// The axis turns when the path, over the last turn_window_cells steps, heads more than turn_angle_deg away from it.
+  int turn_window_cells = 10;
+  double turn_angle_deg = 55.0;
+  /// ... or when the turn_probe_cells straight ahead cost more than 1 / turn_probe_ratio times those straight to
+  /// one side (and by more than 10 per cell): 30 cells = 3 m, about half a kart track's width, so that in a
+  /// straight the sideways probe reaches the wall and at the far wall of a corner the forward one does.
+  int turn_probe_cells = 30;
+  double turn_probe_ratio = 0.5;
 
   void validate() const;
 };
@@ -98,6 +109,16 @@ void expansion_plan(const CostGrid& grid, Cell start, int row_step, const Expans
 /// best cell already taken on its left, however cheap it is. Kept to show the difference. The only changes:
 /// the window is clipped to the grid, the loop does max_expansions steps (the printed `0 to max_expansions`
 /// would do one more) and it stops at the grid's last row, like expansion_plan.
+/// The expansion with a turning axis: the same step rule (the least cost in a window across the marching
+/// direction, then the least deviation), but the marching direction is one of the grid's four axes (forward, left,
+/// right, back) and turns to the one nearest to the path's heading whenever the path, over the last
+/// turn_window_cells steps, heads more than turn_angle_deg away from the current one, or when straight on costs far
+/// more than to one side (turn_probe_cells, turn_probe_ratio); at most one turn per window.
+/// In a row-forward CostGrid it starts forward (+rows). A hairpin becomes forward, sideways, back. Stops at
+/// max_expansions steps or at the grid's edge (reached_grid_edge). Ties: lower neighbourhood (over the line and the
+/// next one), then the side the last step moved to, then the first side.
+void turning_expansion_plan(const CostGrid& grid, Cell start, const ExpansionParams& params, ExpansionPath& out);
+
 void paper_pseudocode_plan(const CostGrid& grid, Cell start, int row_step, const ExpansionParams& params,
                            ExpansionPath& out);
 

@@ -1,6 +1,9 @@
 // The expansion planner (the paper's prose) on hand-made and blurred-cone grids, and the paper's pseudo-code.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <stdexcept>
 
 #include "kart/planning/expansion_planner.hpp"
@@ -243,6 +246,70 @@ TEST(ExpansionPlannerTest, PseudocodeDrivesStraightIntoTheWallOfARightTurn) {
   EXPECT_LT(pseudo.goal.col, prose.goal.col - 20) << "the pseudo-code should fall behind on the right turn";
 }
 
+/// A corridor as a blurred track looks: cost 10 per cell of distance from its centreline (saturating at 100, the
+/// walls), the centreline running forward from (0, start_col) to (turn_row, start_col), then to the right (+cols)
+/// to `right_col`, and with `back` from there back towards row 0 (a hairpin).
+CostGrid corridor(int rows, int cols, int start_col, int turn_row, int right_col, bool back) {
+  CostGrid g = empty_grid(rows, cols);
+  std::vector<std::array<int, 4>> segments = {{0, start_col, turn_row, start_col}, {turn_row, start_col, turn_row, right_col}};
+  if (back) segments.push_back({turn_row, right_col, 0, right_col});
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      double best = 1e9;
+      for (const auto& s : segments) {
+        const double vr = s[2] - s[0], vc = s[3] - s[1];
+        const double t = std::clamp(((r - s[0]) * vr + (c - s[1]) * vc) / (vr * vr + vc * vc), 0.0, 1.0);
+        best = std::min(best, std::hypot(r - (s[0] + t * vr), c - (s[1] + t * vc)));
+      }
+      g.at(r, c) = static_cast<std::int8_t>(std::min(100.0, 10.0 * best));
+    }
+  }
+  return g;
+}
+
+TEST(TurningExpansionTest, FollowsARightAngleTheRowByRowExpansionCannot) {
+  const CostGrid g = corridor(200, 200, 60, 80, 199, false);
+  ExpansionParams p = params_with(15, 190);
+  ExpansionPath rows_only;
+  expansion_plan(g, Cell{20, 60}, 1, p, rows_only);
+  p.follow_turns = true;
+  ExpansionPath turning;
+  turning_expansion_plan(g, Cell{20, 60}, p, turning);
+  // Row by row, the path runs into the end wall of the corridor; turning, it follows the corridor to the right.
+  int worst_rows = 0, worst_turning = 0;
+  for (int c : rows_only.costs) worst_rows = std::max(worst_rows, c);
+  for (int c : turning.costs) worst_turning = std::max(worst_turning, c);
+  EXPECT_EQ(worst_rows, 100);
+  EXPECT_LE(worst_turning, 50) << "the corner was cut through its wall";
+  EXPECT_GT(turning.goal.col, 60 + 60) << "the goal should lie far along the right arm";
+  EXPECT_NEAR(turning.goal.row, 80, 10);
+}
+
+TEST(TurningExpansionTest, GoesRoundAHairpinAndComesBack) {
+  // A hairpin 6 m across (60 cells between the legs), as the built-in track's.
+  const CostGrid g = corridor(200, 200, 60, 120, 120, true);
+  ExpansionParams p = params_with(15, 300);
+  p.follow_turns = true;
+  ExpansionPath out;
+  turning_expansion_plan(g, Cell{20, 60}, p, out);
+  for (std::size_t i = 0; i < out.costs.size(); ++i) ASSERT_LE(out.costs[i], 50) << "step " << i << " hit the wall";
+  // The return leg: the goal is on the far side, heading back towards row 0.
+  EXPECT_GT(out.goal.col, 60 + 50);
+  EXPECT_LT(out.goal.row, 120 - 40);
+  const Cell& before = out.cells[out.cells.size() - 11];
+  EXPECT_LT(out.goal.row, before.row) << "the last steps should run back";
+}
+
+TEST(TurningExpansionTest, OnAStraightValleyItIsTheRowByRowExpansion) {
+  const CostGrid g = testing::straight_track(300, 200, -0.4);
+  ExpansionParams p = params_with(15, 120);
+  ExpansionPath rows_only, turning;
+  expansion_plan(g, Cell{150, 100}, 1, p, rows_only);
+  p.follow_turns = true;
+  turning_expansion_plan(g, Cell{150, 100}, p, turning);
+  EXPECT_EQ(turning.cells, rows_only.cells);
+}
+
 TEST(ExpansionPlannerTest, RejectsMalformedInput) {
   CostGrid g = empty_grid(10, 10);
   ExpansionPath out;
@@ -267,6 +334,13 @@ TEST(ExpansionPlannerTest, ParamsAreValidatedAndLoadedStrictly) {
   EXPECT_THROW(load_expansion(bad_rule), config::ConfigError);
   auto zero = config::Reader::from_string("max_expansions: 0\n");
   EXPECT_THROW(load_expansion(zero), config::ConfigError);
+  auto turns = config::Reader::from_string("follow_turns: true\nturn_window_cells: 12\nturn_angle_deg: 60\n");
+  const ExpansionParams t = load_expansion(turns);
+  EXPECT_TRUE(t.follow_turns);
+  EXPECT_EQ(t.turn_window_cells, 12);
+  EXPECT_DOUBLE_EQ(t.turn_angle_deg, 60.0);
+  auto flat_angle = config::Reader::from_string("turn_angle_deg: 40\n");
+  EXPECT_THROW(load_expansion(flat_angle), config::ConfigError);
 }
 
 }  // namespace
