@@ -45,7 +45,7 @@ if(KART_BUILD_FUZZERS)
 endif()
 
 # --- Core libraries (no DDS) ------------------------------------------------------------------------
-set(KART_CORE_MODULES common lidar perception planning control can sim)
+set(KART_CORE_MODULES common lidar perception planning control can sim viz)
 # KART_ONLY_MODULES (a list, e.g. "lidar;can") builds just those core modules with their unit tests,
 # benchmarks and offline commands, and no DDS: for working on one module at a time.
 set(KART_ONLY_MODULES "" CACHE STRING "Build only these core modules (empty: everything)")

@@ -109,8 +109,11 @@
       </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
+    <!-- Depth 8, not 1: with one slot, a sample from any other writer on the topic (a replay, a stray tool)
+         replaces the planner's before the driver takes it, and the watchdog trips for want of a valid command.
+         The driver takes every sample in order; its age and sequence checks drop the ones it must not use. -->
     <data_reader profile_name="command_reader">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -144,6 +147,24 @@
     <data_reader profile_name="state_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos><reliability><kind>BEST_EFFORT</kind></reliability></qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <!-- Viewers (kart view): best effort whatever the writer offers (a best-effort reader matches reliable writers
+         too, and never makes a writer wait or resend), volatile, keep last 1, no deadline. Data-sharing AUTOMATIC:
+         used where the writer and the type allow it, the transport otherwise, so one profile fits every topic. -->
+    <data_reader profile_name="viewer_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>2</max_samples><max_instances>1</max_instances><max_samples_per_instance>2</max_samples_per_instance>
+          <allocated_samples>2</allocated_samples><extra_samples>1</extra_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
   </profiles>

@@ -37,7 +37,6 @@ const std::map<std::string, std::string> kPlanned = {
     {"decode", "decode a VLP-16 pcap or raw payload file to CSV or PCD"},
     {"perceive", "run perception offline on a cloud and write the cost grid as an image"},
     {"plan", "run the planner offline on a cost-grid image"},
-    {"view", "live viewer of the cost grid, path, goal and kart state"},
 };
 }  // namespace
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "kart/common/config.hpp"
@@ -120,18 +121,22 @@ TEST_F(CliErrors, UnknownYamlKeyInAParticipantConfigStopsIt) {
 }
 
 TEST_F(CliErrors, SubcommandsNotBuiltSaySo) {
-  // Every planned subcommand either works or says plainly that it is not built; none pretends to work.
+  // Every subcommand listed either works (answers --help) or says plainly that it is not built; none pretends to
+  // work. Every planned subcommand of the product is built by now, so the list itself is checked too: each of the
+  // product's subcommands must be listed (a build that dropped one, or a planned one that disappeared from the
+  // help, fails here).
   const auto help = kart::test::run({kart::test::kart_bin(), "--help"}, 30s);
   ASSERT_EQ(help.exit_code, 0);
   std::istringstream in(help.out);
-  int not_built = 0, built = 0;
+  std::set<std::string> listed;
+  int built = 0;
   for (std::string line; std::getline(in, line);) {
     std::istringstream words(line);
     std::string name;
     words >> name;
     if (line.rfind("  ", 0) != 0 || name.empty() || name[0] == '-') continue;
+    listed.insert(name);
     if (line.find("[not built yet]") != std::string::npos) {
-      ++not_built;
       const auto r = kart::test::run({kart::test::kart_bin(), name}, 30s);
       EXPECT_EQ(r.exit_code, 2) << name;
       EXPECT_NE(r.err.find("kart " + name + ": not built yet"), std::string::npos) << r.err;
@@ -142,7 +147,9 @@ TEST_F(CliErrors, SubcommandsNotBuiltSaySo) {
     }
   }
   EXPECT_GT(built, 0);
-  EXPECT_GE(built + not_built, 10) << help.out;
+  for (const char* name : {"driver", "perception", "planner", "sim", "up", "view", "decode", "perceive", "plan",
+                           "topic", "request", "check-config"})
+    EXPECT_EQ(listed.count(name), 1u) << "kart " << name << " is not listed in kart --help:\n" << help.out;
 }
 
 }  // namespace
