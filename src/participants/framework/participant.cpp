@@ -11,7 +11,10 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 
+#include <cctype>
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -57,6 +60,73 @@ void replace_all(std::string& text, const std::string& from, const std::string& 
     text.replace(pos, from.size(), to);
 }
 
+// Characters that cannot stand as they are in an XML text node (a security folder path goes into one).
+std::string xml_escaped(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+// Identities name files in the security folder: keep them to plain file-name characters.
+bool is_identity_name(const std::string& s) {
+  if (s.empty() || s.size() > 64) return false;
+  for (const char c : s)
+    if (!(std::islower(static_cast<unsigned char>(c)) || std::isdigit(static_cast<unsigned char>(c)) || c == '_' ||
+          c == '-'))
+      return false;
+  return true;
+}
+
+std::string resolve_identity(const DdsOptions& o, const std::string& participant_name) {
+  const std::string id = o.identity.empty() ? default_identity(participant_name) : o.identity;
+  if (!is_identity_name(id))
+    throw DdsError("--dds-identity '" + id + "' is not an identity name (lower-case letters, digits, '_' and '-')");
+  return id;
+}
+
+// What each file-valued security property holds, for the message when it cannot be read.
+const char* describe_security_file(const std::string& property) {
+  static const std::pair<const char*, const char*> kNames[] = {
+      {".identity_ca", "identity CA certificate"},   {".identity_certificate", "certificate"},
+      {".private_key", "private key"},               {".permissions_ca", "permissions CA certificate"},
+      {".governance", "signed governance document"}, {".permissions", "signed permissions document"},
+  };
+  for (const auto& [suffix, what] : kNames) {
+    const std::string s(suffix);
+    if (property.size() >= s.size() && property.compare(property.size() - s.size(), s.size(), s) == 0) return what;
+  }
+  return "security file";
+}
+
+const std::string* find_property(const eprosima::fastdds::dds::DomainParticipantQos& qos, const std::string& name) {
+  for (const auto& p : qos.properties().properties())
+    if (p.name() == name) return &p.value();
+  return nullptr;
+}
+
+// Fast DDS reports an unreadable certificate only in its own log and then refuses the participant; checking the
+// files first gives one line that names the file, the identity and what to do.
+void check_security_files(const eprosima::fastdds::dds::DomainParticipantQos& qos, const std::string& identity) {
+  for (const auto& p : qos.properties().properties()) {
+    // Fast DDS reads only file:// URIs (file:///abs/path); anything else is its own business.
+    if (p.name().rfind("dds.sec.", 0) != 0 || p.value().rfind("file://", 0) != 0) continue;
+    const std::string path = p.value().substr(7);
+    std::ifstream in(path);
+    if (!in || in.peek() == std::ifstream::traits_type::eof())
+      throw DdsError("DDS security: cannot read the " + std::string(describe_security_file(p.name())) +
+                     " of identity '" + identity + "': " + path + " (" +
+                     (in ? "empty or not a file" : std::strerror(errno)) +
+                     "); make the files with scripts/make-security DIR");
+  }
+}
+
 std::string describe_transports(const eprosima::fastdds::dds::DomainParticipantQos& qos) {
   std::ostringstream os;
   bool first = true;
@@ -89,6 +159,28 @@ void add_dds_options(CLI::App& app, DdsOptions& o) {
       ->check(CLI::Range(0, 232));
   app.add_option("--dds-interface", o.interface_name, "network interface for the multi-host profiles (e.g. eth0)");
   app.add_option("--discovery-server", o.discovery_server, "HOST:PORT of a Fast DDS discovery server");
+  app.add_option("--dds-security", o.security_dir,
+                 "DDS Security: folder made by scripts/make-security (default: $KART_DDS_SECURITY; the profile "
+                 "defaults to profiles/dds/secure_single_host.xml)");
+  app.add_option("--dds-identity", o.identity,
+                 "security identity in that folder (default: the participant's role: driver, perception, planner, "
+                 "sim; tools for request and topic)");
+}
+
+std::string resolve_security_dir(const DdsOptions& o) {
+  const std::string dir = o.security_dir.empty() ? env_or("KART_DDS_SECURITY", "") : o.security_dir;
+  if (dir.empty()) return dir;
+  std::error_code ec;
+  const fs::path abs = fs::absolute(dir, ec);
+  return ec ? dir : abs.lexically_normal().string();
+}
+
+std::string default_identity(const std::string& participant_name) {
+  std::string role = participant_name;
+  if (role.rfind("kart_", 0) == 0) role = role.substr(5);
+  for (const char* own : {"driver", "perception", "planner", "sim"})
+    if (role == own) return role;
+  return "tools";
 }
 
 std::string profiles_dir() {
@@ -104,6 +196,7 @@ std::string resolve_profiles_file(const DdsOptions& o) {
   if (!o.profiles_file.empty()) return o.profiles_file;
   const std::string env = env_or("FASTRTPS_DEFAULT_PROFILES_FILE", "");
   if (!env.empty()) return env;
+  if (!resolve_security_dir(o).empty()) return profiles_dir() + "/dds/secure_single_host.xml";
   return profiles_dir() + "/dds/single_host.xml";
 }
 
@@ -123,7 +216,8 @@ std::string interface_ipv4(const std::string& name) {
   return found;
 }
 
-std::string expand_placeholders(const std::string& xml, const DdsOptions& o, const std::string& file) {
+std::string expand_placeholders(const std::string& xml, const DdsOptions& o, const std::string& file,
+                                const std::string& identity) {
   std::string text = xml;
   replace_all(text, "@KART_DOMAIN_ID@", std::to_string(resolve_domain(o)));
   if (text.find("@KART_INTERFACE_ADDRESS@") != std::string::npos) {
@@ -139,6 +233,17 @@ std::string expand_placeholders(const std::string& xml, const DdsOptions& o, con
       throw DdsError(file + " needs a discovery server: pass --discovery-server HOST:PORT or set KART_DISCOVERY_SERVER");
     replace_all(text, "@KART_DISCOVERY_SERVER_ADDRESS@", server.substr(0, colon));
     replace_all(text, "@KART_DISCOVERY_SERVER_PORT@", server.substr(colon + 1));
+  }
+  if (text.find("@KART_SECURITY_DIR@") != std::string::npos) {
+    const std::string dir = resolve_security_dir(o);
+    if (dir.empty())
+      throw DdsError(file + " is a secure profile: pass --dds-security DIR (made by scripts/make-security) or set "
+                     "KART_DDS_SECURITY");
+    replace_all(text, "@KART_SECURITY_DIR@", xml_escaped(dir));
+  }
+  if (text.find("@KART_IDENTITY@") != std::string::npos) {
+    if (identity.empty()) throw DdsError(file + " needs a security identity: pass --dds-identity NAME");
+    replace_all(text, "@KART_IDENTITY@", xml_escaped(identity));
   }
   std::smatch m;
   if (std::regex_search(text, m, std::regex("@KART_[A-Z_]+@")))
@@ -156,7 +261,9 @@ Participant::Participant(const DdsOptions& options, const std::string& name) : n
   if (!in) throw DdsError("cannot open DDS profiles file '" + file + "'");
   std::stringstream buf;
   buf << in.rdbuf();
-  const std::string xml = expand_placeholders(buf.str(), options, file);
+  const bool want_security = !resolve_security_dir(options).empty();
+  const std::string identity = resolve_identity(options, name);
+  const std::string xml = expand_placeholders(buf.str(), options, file, identity);
 
   auto* factory = DomainParticipantFactory::get_instance();
   if (factory->load_XML_profiles_string(xml.c_str(), xml.size()) != ReturnCode_t::RETCODE_OK)
@@ -165,8 +272,20 @@ Participant::Participant(const DdsOptions& options, const std::string& name) : n
   if (factory->get_participant_qos_from_profile(options.participant_profile, qos) != ReturnCode_t::RETCODE_OK)
     throw DdsError(file + ": no participant profile named '" + options.participant_profile + "'");
   qos.name(name);
+  const std::string* auth_plugin = find_property(qos, "dds.sec.auth.plugin");
+  const bool secure = auth_plugin != nullptr;
+  if (want_security && !secure)
+    throw DdsError("--dds-security is set but " + file + " (profile '" + options.participant_profile +
+                   "') has no security properties: use profiles/dds/secure_single_host.xml");
+  if (secure) check_security_files(qos, identity);
   const int domain = resolve_domain(options);
   participant_ = factory->create_participant(domain, qos);
+  if (!participant_ && secure)
+    throw DdsError("could not create the secure DDS participant (identity '" + identity + "', profile '" +
+                   options.participant_profile + "' in " + file +
+                   "): Fast DDS refused its security files (a certificate or key that is not valid PEM, not signed "
+                   "by the CA or does not match, or governance/permissions not signed by the permissions CA; its "
+                   "log above says which)");
   if (!participant_)
     throw DdsError("could not create the DDS participant from profile '" + options.participant_profile + "' in " + file);
   publisher_ = participant_->create_publisher(eprosima::fastdds::dds::PUBLISHER_QOS_DEFAULT);
@@ -182,6 +301,14 @@ Participant::Participant(const DdsOptions& options, const std::string& name) : n
      << ", transports " << describe_transports(pq) << ", discovery "
      << (protocol == eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT ? "client of a discovery server"
                                                                            : "simple (multicast)");
+  if (secure) {
+    security_identity_ = identity;
+    const std::string* access = find_property(qos, "dds.sec.access.plugin");
+    const std::string* crypto = find_property(qos, "dds.sec.crypto.plugin");
+    os << ", security: identity '" << identity << "' (" << *auth_plugin << ", "
+       << (access ? *access : std::string("no access control")) << ", "
+       << (crypto ? *crypto : std::string("no crypto")) << ")";
+  }
   description_ = os.str();
   KART_LOG_INFO(kLog, "%s: %s", name.c_str(), description_.c_str());
 }
@@ -244,6 +371,10 @@ eprosima::fastdds::dds::DataWriter* Participant::create_writer(eprosima::fastdds
     throw DdsError("no data_writer profile named '" + profile + "' (for " + topic->get_name() + ")");
   auto listener = std::make_unique<WriterListener>(topic->get_name(), std::move(matched));
   auto* w = publisher_->create_datawriter(topic, qos, listener.get(), eprosima::fastdds::dds::StatusMask::all());
+  if (!w && !security_identity_.empty())
+    throw DdsError("could not create the writer of " + topic->get_name() + ": the permissions of identity '" +
+                   security_identity_ + "' do not allow publishing it (DDS Security; or profile '" + profile +
+                   "' asks for data-sharing, which protected topics cannot use)");
   if (!w)
     throw DdsError("could not create the writer of " + topic->get_name() + " with profile '" + profile +
                    "' (with data-sharing ON this means the type or the host cannot use it)");
@@ -258,6 +389,10 @@ eprosima::fastdds::dds::DataReader* Participant::create_reader(
   if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK)
     throw DdsError("no data_reader profile named '" + profile + "' (for " + topic->get_name() + ")");
   auto* r = subscriber_->create_datareader(topic, qos, listener.get(), eprosima::fastdds::dds::StatusMask::all());
+  if (!r && !security_identity_.empty())
+    throw DdsError("could not create the reader of " + topic->get_name() + ": the permissions of identity '" +
+                   security_identity_ + "' do not allow subscribing to it (DDS Security; or profile '" + profile +
+                   "' asks for data-sharing, which protected topics cannot use)");
   if (!r)
     throw DdsError("could not create the reader of " + topic->get_name() + " with profile '" + profile + "'");
   reader_listeners_.push_back(std::move(listener));

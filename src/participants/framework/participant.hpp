@@ -42,19 +42,30 @@ struct DdsOptions {
   int domain_id = -1;                        ///< -1: KART_DOMAIN_ID, else ROS_DOMAIN_ID, else 0
   std::string interface_name;                ///< for @KART_INTERFACE_ADDRESS@ (else KART_DDS_INTERFACE)
   std::string discovery_server;              ///< HOST:PORT for @KART_DISCOVERY_SERVER_*@ (else KART_DISCOVERY_SERVER)
+  std::string security_dir;                  ///< DDS Security files (scripts/make-security); else KART_DDS_SECURITY
+  std::string identity;                      ///< security identity; empty: the participant's role (default_identity)
 };
 
-/// Adds --dds-profiles, --dds-participant-profile, --domain, --dds-interface and --discovery-server.
+/// Adds --dds-profiles, --dds-participant-profile, --domain, --dds-interface, --discovery-server, --dds-security and
+/// --dds-identity.
 void add_dds_options(CLI::App& app, DdsOptions& options);
+
+/// The security folder the options select (--dds-security, else KART_DDS_SECURITY), absolute; empty: none.
+std::string resolve_security_dir(const DdsOptions& options);
+/// The identity a participant named `participant_name` ("kart_planner") uses when --dds-identity is not given:
+/// its role (driver, perception, planner, sim); the operator's tools (request, topic) are "tools".
+std::string default_identity(const std::string& participant_name);
 
 /// Where the project's profiles folder is: KART_PROFILES, else next to the program (<bin>/../../profiles), else
 /// /usr/share/kart/profiles.
 std::string profiles_dir();
-/// The XML file the options select.
+/// The XML file the options select (with security and no file named: profiles/dds/secure_single_host.xml).
 std::string resolve_profiles_file(const DdsOptions& options);
-/// Replaces @KART_DOMAIN_ID@, @KART_INTERFACE_ADDRESS@, @KART_DISCOVERY_SERVER_ADDRESS@ and
-/// @KART_DISCOVERY_SERVER_PORT@; throws DdsError naming any placeholder it cannot fill.
-std::string expand_placeholders(const std::string& xml, const DdsOptions& options, const std::string& file);
+/// Replaces @KART_DOMAIN_ID@, @KART_INTERFACE_ADDRESS@, @KART_DISCOVERY_SERVER_ADDRESS@,
+/// @KART_DISCOVERY_SERVER_PORT@, @KART_SECURITY_DIR@ and @KART_IDENTITY@ (`identity`: the participant's security
+/// identity); throws DdsError naming any placeholder it cannot fill.
+std::string expand_placeholders(const std::string& xml, const DdsOptions& options, const std::string& file,
+                                const std::string& identity = "");
 /// IPv4 address of a network interface by name; throws DdsError when it has none.
 std::string interface_ipv4(const std::string& name);
 
@@ -129,7 +140,8 @@ class ReaderHandle {
 class Participant {
  public:
   /// Loads the profiles file, creates the participant from options.participant_profile and prints the effective
-  /// profile. `name` is the participant's name in discovery ("kart_driver").
+  /// profile. `name` is the participant's name in discovery ("kart_driver"); it also gives the default security
+  /// identity (default_identity). With a secure profile, the security files are checked before Fast DDS reads them.
   Participant(const DdsOptions& options, const std::string& name);
   ~Participant();
   Participant(const Participant&) = delete;
@@ -163,6 +175,7 @@ class Participant {
   std::vector<std::unique_ptr<eprosima::fastdds::dds::DataReaderListener>> reader_listeners_;
   std::string description_;
   std::string name_;
+  std::string security_identity_;  ///< empty: the participant is not secure
 };
 
 // ---------------------------------------------------------------------------------------------------------

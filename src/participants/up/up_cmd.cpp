@@ -58,6 +58,8 @@ std::vector<std::string> dds_args(const dds::DdsOptions& d) {
   if (d.domain_id >= 0) a.insert(a.end(), {"--domain", std::to_string(d.domain_id)});
   if (!d.interface_name.empty()) a.insert(a.end(), {"--dds-interface", d.interface_name});
   if (!d.discovery_server.empty()) a.insert(a.end(), {"--discovery-server", d.discovery_server});
+  // Each child keeps its own security identity (its role); only the folder is passed on.
+  if (const std::string sec = dds::resolve_security_dir(d); !sec.empty()) a.insert(a.end(), {"--dds-security", sec});
   if (d.participant_profile != "kart_participant")
     a.insert(a.end(), {"--dds-participant-profile", d.participant_profile});
   return a;

@@ -1,0 +1,6 @@
+# DDS Security: the secure profile with certificates and signed permissions from scripts/make-security (openssl),
+# secure participants as processes, a driver whose CAN frames the test receives. Domains 70-74.
+kart_add_gtest(NAME test_security SOURCES test_security.cpp LIBS kart_test_support kart_can kart_common
+               LABELS "security" TIMEOUT 600)
+# UDP traffic on loopback: not at the same time as the test that measures loopback bytes.
+set_tests_properties(test_security PROPERTIES RESOURCE_LOCK loopback_traffic)
