@@ -3,12 +3,17 @@
 // rasterised as occupied cells and inflated with a separable Gaussian blur like the perception's, at 0.1 m.
 // Each run cycles through 4 different grids (left and right turns of several radii) so the grid is not hot in
 // the cache from the previous iteration. Reports p50/p99 per frame as counters.
+// Scaling: BM_PlanScaleGrid runs the same work (45 expansions, which fit the smallest grid) on 100^2..800^2 grids;
+// the expected cost is independent of the grid size (the expansion and the forward-region scan visit
+// expansions x window cells, the boundary check stops at the first wall). BM_PlanScaleExpansions grows
+// max_expansions on the 800^2 grid: expected linear in the expansions. scripts/bench fits both.
 //   build-planning/bin/bench_planning --benchmark_repetitions=1
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <vector>
 
 #include "kart/planning/planner.hpp"
@@ -67,9 +72,20 @@ CostGrid blurred_track(int size, double radius_m, bool left) {
   return g;
 }
 
+// The four grids of a size, made once: Google Benchmark calls a benchmark several times while it sizes the run,
+// and blurring 800^2 grids each time would cost more than the benchmark.
+const std::vector<CostGrid>& track_grids(int size) {
+  static std::map<int, std::vector<CostGrid>> cache;
+  auto it = cache.find(size);
+  if (it == cache.end())
+    it = cache.emplace(size, std::vector<CostGrid>{blurred_track(size, 25.0, true), blurred_track(size, 12.0, false),
+                                                    blurred_track(size, 40.0, false), blurred_track(size, 15.0, true)})
+             .first;
+  return it->second;
+}
+
 void run(benchmark::State& state, int size, int max_expansions) {
-  std::vector<CostGrid> grids = {blurred_track(size, 25.0, true), blurred_track(size, 12.0, false),
-                                 blurred_track(size, 40.0, false), blurred_track(size, 15.0, true)};
+  std::vector<CostGrid> grids = track_grids(size);
   kart::VehicleParams vehicle;
   kart::planning::PlannerParams params;
   params.expansion.max_expansions = std::min(max_expansions, size / 2 - 1);
@@ -78,6 +94,7 @@ void run(benchmark::State& state, int size, int max_expansions) {
   std::vector<double> us;
   us.reserve(1 << 20);
   std::size_t i = 0, driving = 0;
+  double steps = 0.0;
   for (auto _ : state) {
     CostGrid& g = grids[i++ % grids.size()];
     stamp += 100'000'000;
@@ -88,6 +105,7 @@ void run(benchmark::State& state, int size, int max_expansions) {
     const auto t1 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(out.steering_rad);
     driving += out.stop ? 0 : 1;
+    steps += out.diag.expansions;
     if (us.size() < us.capacity()) us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
   }
   std::sort(us.begin(), us.end());
@@ -98,6 +116,8 @@ void run(benchmark::State& state, int size, int max_expansions) {
   }
   state.counters["driving_frac"] = double(driving) / double(std::max<std::size_t>(1, i));
   state.counters["expansions"] = params.expansion.max_expansions;
+  state.counters["steps"] = steps / double(std::max<std::size_t>(1, i));  // expansions actually done, mean
+  state.counters["cells"] = double(size) * double(size);
 }
 
 void BM_PlanGridSize(benchmark::State& state) { run(state, static_cast<int>(state.range(0)), 120); }
@@ -108,6 +128,19 @@ BENCHMARK(BM_PlanMaxExpansions400)->Arg(30)->Arg(60)->Arg(120)->Arg(199)->Unit(b
 
 void BM_PlanMaxExpansions800(benchmark::State& state) { run(state, 800, static_cast<int>(state.range(0))); }
 BENCHMARK(BM_PlanMaxExpansions800)->Arg(120)->Arg(240)->Arg(399)->Unit(benchmark::kMicrosecond);
+
+void BM_PlanScaleGrid(benchmark::State& state) { run(state, static_cast<int>(state.range(0)), 45); }
+BENCHMARK(BM_PlanScaleGrid)->ArgName("size")->Arg(100)->Arg(200)->Arg(400)->Arg(800)->Unit(benchmark::kMicrosecond);
+
+void BM_PlanScaleExpansions(benchmark::State& state) { run(state, 800, static_cast<int>(state.range(0))); }
+BENCHMARK(BM_PlanScaleExpansions)
+    ->ArgName("max_expansions")
+    ->Arg(25)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(399)
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
