@@ -15,7 +15,13 @@ namespace kart::driver_participant {
 /// Samples of one latency, kept (up to a bound) for percentiles at the end.
 class LatencySamples {
  public:
-  explicit LatencySamples(const char* what) : what_(what) { samples_us_.reserve(kMax); }
+  // All of the bounded buffer is written once here (resize, then clear keeps the capacity), so that its pages are
+  // resident from the start: otherwise the resident memory creeps up by 8 bytes a frame until the bound, which a
+  // long run cannot tell from a leak, and the first pass takes page faults on the per-frame path.
+  explicit LatencySamples(const char* what) : what_(what) {
+    samples_us_.resize(kMax);
+    samples_us_.clear();
+  }
   void add(double us) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (samples_us_.size() < kMax) samples_us_.push_back(us);

@@ -135,11 +135,12 @@ int run(const Options& o) {
       }
       KART_LOG_INFO(kLog,
                     "%llu frames, last %.2f ms (ground %.2f, blur %.2f), %zu points, sigma %.2f/%.2f m; dropped: "
-                    "%llu late, %llu old, %llu bad layout; %llu degraded",
+                    "%llu late, %llu old, %llu bad layout, %llu lost in DDS; %llu degraded",
                     static_cast<unsigned long long>(frames), stats.total_ns * 1e-6, stats.ground_ns * 1e-6,
                     stats.blur_ns * 1e-6, stats.input_points, stats.sigma_along_m, stats.sigma_across_m,
                     static_cast<unsigned long long>(replaced), static_cast<unsigned long long>(too_old),
-                    static_cast<unsigned long long>(bad_layout), static_cast<unsigned long long>(degraded));
+                    static_cast<unsigned long long>(bad_layout), static_cast<unsigned long long>(reader.samples_lost()),
+                    static_cast<unsigned long long>(degraded));
     }
   }
   KART_LOG_INFO(kLog, "stopping after %llu frames (%llu late frames dropped)", static_cast<unsigned long long>(frames),

@@ -34,7 +34,11 @@ int run(const Options& o) {
   const VehicleParams vehicle = load_vehicle_file(o.vehicle.empty() ? dir + "vehicle.yaml" : o.vehicle);
   planning::PlannerParams params =
       planning::load_planner_file(o.config.empty() ? dir + "planner.yaml" : o.config, vehicle);
-  if (o.mode == "paper") params.speed.mode = control::SpeedMode::paper;
+  // Paper mode is the paper's method throughout: constant speed and the row-by-row expansion.
+  if (o.mode == "paper") {
+    params.speed.mode = control::SpeedMode::paper;
+    params.expansion.follow_turns = false;
+  }
   if (o.mode == "fast") params.speed.mode = control::SpeedMode::fast;
   if (o.max_grid_age_s > 0) params.max_grid_age_s = o.max_grid_age_s;
   params.validate(vehicle);
@@ -70,7 +74,7 @@ int run(const Options& o) {
   ackermann_msgs::msg::AckermannDriveStamped cmd;
   nav_msgs::msg::Path path;
   geometry_msgs::msg::PointStamped goal;
-  std::uint64_t frames = 0, malformed = 0, stops = 0;
+  std::uint64_t frames = 0, malformed = 0, stops = 0, stale = 0;
   std::int64_t last_report_ns = clock::mono_ns();
   auto grid_reader = participant.make_reader<dds::GridTraits>(
       dds::topic::kCostmap, dds::type_name::kOccupancyGrid, dds::profile::kLargeReader,
@@ -97,6 +101,7 @@ int run(const Options& o) {
         const planning::PlanOutput& out = planner.step(grid, s, now_ns);
         ++frames;
         stops += out.stop ? 1 : 0;
+        stale += out.stop_reason == planning::StopReason::grid_stale ? 1 : 0;
         cmd.header().stamp(dds::to_time(grid.stamp_ns));  // the source cloud's stamp
         cmd.header().frame_id("base");
         cmd.drive().steering_angle(static_cast<float>(out.steering_rad));
@@ -134,7 +139,27 @@ int run(const Options& o) {
         }
       });
 
+  // The counters once every 10 s from here, not from the grid callback, so that they are printed also when no grid
+  // comes (a long run reads its drop counts from these lines).
+  std::int64_t last_counters_ns = clock::mono_ns();
   while (!dds::Shutdown::wait_for(std::chrono::milliseconds(200))) {
+    const std::int64_t mono = clock::mono_ns();
+    if (mono - last_counters_ns < 10'000'000'000LL) continue;
+    last_counters_ns = mono;
+    std::uint64_t n = 0, n_stops = 0, n_stale = 0, n_malformed = 0;
+    {
+      std::lock_guard<std::mutex> lock(plan_mutex);
+      n = frames;
+      n_stops = stops;
+      n_stale = stale;
+      n_malformed = malformed;
+    }
+    KART_LOG_INFO(kLog, "counters: %llu grids, %llu answered with a stop; dropped: %llu stale, %llu malformed, "
+                  "%llu grids and %llu states lost in DDS",
+                  static_cast<unsigned long long>(n), static_cast<unsigned long long>(n_stops),
+                  static_cast<unsigned long long>(n_stale), static_cast<unsigned long long>(n_malformed),
+                  static_cast<unsigned long long>(grid_reader.samples_lost()),
+                  static_cast<unsigned long long>(state_reader.samples_lost()));
   }
   // Going away: tell the driver to brake now rather than let its watchdog notice the silence.
   kart_msgs::msg::DriverRequest stop;
