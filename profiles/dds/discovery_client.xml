@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Several hosts over UDP with a discovery server instead of multicast (networks that drop multicast, or
-     many participants). Start a server with: fastdds discovery -i 0 -l ADDRESS -p 11811
+     many participants). Start the server with discovery_server.xml (fastdds discovery -x FILE; that file says why
+     a plain `fastdds discovery -i 0 -l ADDRESS -p 11811` cannot answer the clients on its own host).
      The server's address replaces @KART_DISCOVERY_SERVER_ADDRESS@ and @KART_DISCOVERY_SERVER_PORT@
      (kart --discovery-server HOST:PORT, or KART_DISCOVERY_SERVER); the prefix is the one fastdds discovery uses
      for server id 0. Transport as in multi_host.xml. -->
@@ -118,8 +119,11 @@
       </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
+    <!-- Depth 8, not 1: with one slot, a sample from any other writer on the topic (a replay, a stray tool)
+         replaces the planner's before the driver takes it, and the watchdog trips for want of a valid command.
+         The driver takes every sample in order; its age and sequence checks drop the ones it must not use. -->
     <data_reader profile_name="command_reader">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -153,6 +157,24 @@
     <data_reader profile_name="state_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos><reliability><kind>BEST_EFFORT</kind></reliability></qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <!-- Viewers (kart view): best effort whatever the writer offers (a best-effort reader matches reliable writers
+         too, and never makes a writer wait or resend), volatile, keep last 1, no deadline. Data-sharing AUTOMATIC:
+         used where the writer and the type allow it, the transport otherwise, so one profile fits every topic. -->
+    <data_reader profile_name="viewer_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>2</max_samples><max_instances>1</max_instances><max_samples_per_instance>2</max_samples_per_instance>
+          <allocated_samples>2</allocated_samples><extra_samples>1</extra_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
   </profiles>

@@ -118,6 +118,25 @@ std::optional<std::string> Process::wait_for_stderr(const std::string& text, std
   return found;
 }
 
+std::optional<std::string> Process::wait_for_stderr_from(std::size_t first,
+                                                         const std::function<bool(const std::string&)>& pred,
+                                                         std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  std::size_t from = first;
+  std::optional<std::string> found;
+  cv_.wait_for(lock, timeout, [&] {
+    found = find_in(err_, from, pred);
+    return found.has_value() || open_streams_ == 0;
+  });
+  if (!found) found = find_in(err_, from, pred);
+  return found;
+}
+
+std::size_t Process::err_count() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return err_.size();
+}
+
 std::vector<std::string> Process::out_lines() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return out_;

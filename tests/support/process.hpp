@@ -31,6 +31,11 @@ class Process {
   std::optional<std::string> wait_for_text(const std::string& text, std::chrono::milliseconds timeout);
   /// Waits until stderr has a line containing `text`.
   std::optional<std::string> wait_for_stderr(const std::string& text, std::chrono::milliseconds timeout);
+  /// Waits until a stderr line at index `first` or later satisfies `pred` (for what happens after an event:
+  /// take err_count() before it); returns the line, or nullopt at the timeout or when the child exits.
+  std::optional<std::string> wait_for_stderr_from(std::size_t first, const std::function<bool(const std::string&)>& pred,
+                                                  std::chrono::milliseconds timeout);
+  std::size_t err_count() const;
   /// All stdout/stderr lines so far.
   std::vector<std::string> out_lines() const;
   std::vector<std::string> err_lines() const;
