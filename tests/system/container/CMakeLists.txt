@@ -1,0 +1,10 @@
+# The container system test (label container): the image from docker/Dockerfile built with podman, and a lap with
+# every participant in a container of its own. Added by tests/system/CMakeLists.txt with add_subdirectory(container).
+# The first run makes the base image (debootstrap, 4 min here) and builds `kart` inside the image: 55 min from nothing
+# on a busy 2-core machine, hence the timeout. Later runs reuse the base image and podman's layers (37 s when nothing
+# changed, 3-4 min when sources changed: ccache keeps the objects in a build cache).
+add_test(NAME container_lap
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_container_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/container-work)
+# DDS and the simulator's UDP run on the host's loopback (host network): not beside the test that measures it.
+set_tests_properties(container_lap PROPERTIES LABELS "system;container" SKIP_RETURN_CODE 77 TIMEOUT 4800
+                     RESOURCE_LOCK loopback_traffic ENVIRONMENT "KART_DOMAIN_ID=55")
