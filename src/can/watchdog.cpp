@@ -305,7 +305,9 @@ WatchdogOutput Watchdog::tick(std::int64_t now_ns) {
       const double v = trip_speed_mps_ - v_.max_decel_mps2 * std::max(0.0, seconds(now_ns - trip_ns_));
       sp.steering_rad = held_steering_rad_;
       sp.speed_mps = std::max(0.0, v);
-      sp.brake_fraction = 0.0;
+      // The brake at the ramp's own deceleration (brake_fraction 1 is max_decel_mps2): a drive that follows a
+      // falling speed setpoint only with its lag (vehicle speed_lag_s) would stop about speed * lag metres later.
+      sp.brake_fraction = 1.0;
       if (v <= 0.0) {
         state_ = WatchdogState::latched;
         out.state = state_;
@@ -317,7 +319,11 @@ WatchdogOutput Watchdog::tick(std::int64_t now_ns) {
     }
     if (state_ == WatchdogState::latched) {
       sp.speed_mps = 0.0;
-      sp.brake_fraction = p_.hold_brake_fraction;
+      // The ramp can end before the kart stands (a brake slower than the ramp, a trip speed measured low): while
+      // the feedback says it still moves, the stop goes on at full brake; the holding brake once it stands.
+      const bool moving = have_feedback_ && seconds(now_ns - feedback_ns_) <= p_.feedback_timeout_s &&
+                          std::fabs(feedback_speed_mps_) > p_.standstill_speed_mps;
+      sp.brake_fraction = moving ? 1.0 : p_.hold_brake_fraction;
     }
   }
   last_output_ = sp;

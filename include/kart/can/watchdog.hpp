@@ -6,9 +6,11 @@
 // States:
 //   armed    commands pass through, clamped to the vehicle's limits (a clamp is counted and logged, rate-limited).
 //   tripped  controlled stop: the speed setpoint ramps down at max_decel_mps2 from the speed at the trip (measured
-//            when fresh feedback is available, else the last setpoint), the steering is held at its last setpoint,
-//            mode controlled_stop (estop for an explicit e-stop).
-//   latched  the ramp has reached zero: speed 0 with hold_brake_fraction, until an explicit re-arm.
+//            when fresh feedback is available, else the last setpoint) with the brake at the same deceleration
+//            (brake_fraction 1), the steering is held at its last setpoint, mode controlled_stop (estop for an
+//            explicit e-stop).
+//   latched  the ramp has reached zero: speed 0 with hold_brake_fraction (full brake while fresh feedback still
+//            says the kart moves), until an explicit re-arm.
 // The watchdog starts latched (cause startup) unless start_armed is set.
 //
 // Trips (each logged once with its cause):

@@ -6,11 +6,13 @@
 //    CAN feedback -> rt/kart/vehicle/state. Requests on rt/kart/driver/request stop or re-arm the kart.
 // The watchdog is an application timer (not DDS liveliness): no fresh command within its timeout, a command that
 // is too old or out of sequence, or a stop request brakes the kart to a standstill and latches there until an
-// explicit re-arm.
+// explicit re-arm. Commands that do not name a cloud this driver has sent are rejected too, and every rejection
+// (of a packet or of a command) is counted by reason and reported every 5 s and at exit.
 #include <array>
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
+#include <functional>
 #include <mutex>
 #include <thread>
 
@@ -83,13 +85,25 @@ class LidarSide {
                   receiver_.rcvbuf_requested_bytes(), params.cut_azimuth_deg, params.min_range_m, params.max_range_m);
   }
   eprosima::fastrtps::rtps::GUID_t writer_guid() const { return writer_.guid(); }
+  /// The sequence number of the newest cloud written (or being written): no command can derive from a later one.
+  std::int64_t newest_cloud_seq() const { return newest_seq_.load(std::memory_order_acquire); }
 
   void run() {
     while (!dds::Shutdown::requested()) {
       auto d = receiver_.receive(std::chrono::milliseconds(100));
-      if (!d) continue;
-      // Every datagram goes to the builder: it counts and drops what is not a VLP-16 packet.
-      if (builder_.add_packet(d->payload, d->host_receive_ns, cloud_)) publish();
+      // Every datagram goes to the builder: it counts and drops what is not a VLP-16 packet. The sensor sends its
+      // position packets to their own port, so one the size of a position packet here is garbage (it could move
+      // the UTC anchor of every stamp): counted as the wrong size, not parsed.
+      if (d && d->size_bytes == lidar::vlp16::kPositionPacketBytes)
+        builder_.count_bad(lidar::BadPacket::wrong_size, d->size_bytes);
+      else if (d && builder_.add_packet(d->payload, d->host_receive_ns, cloud_))
+        publish();
+      // Reported on a timer, not per cloud: a sensor gone silent or drowned in garbage is what this line is for.
+      const std::int64_t now = clock::mono_ns();
+      if (now - last_report_ns_ > 5'000'000'000LL) {
+        last_report_ns_ = now;
+        log_stats("running");
+      }
     }
     log_stats("stopping");
   }
@@ -97,27 +111,37 @@ class LidarSide {
  private:
   void publish() {
     dds::to_msg(cloud_, msg_);
+    // A writer numbers its samples 1, 2, 3...: the next one is known before the write, so a command derived from
+    // it (perception and planner may answer before this thread runs again) is never taken for one from the future.
+    newest_seq_.store(newest_seq_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
     eprosima::fastrtps::rtps::SampleIdentity id;
     if (!writer_.write_get_identity(msg_, id)) {
       KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "point cloud write failed");
       return;
     }
+    newest_seq_.store(std::max<std::int64_t>(newest_seq_.load(std::memory_order_relaxed),
+                                             static_cast<std::int64_t>(id.sequence_number().to64long())),
+                      std::memory_order_release);
     latency_.on_cloud(static_cast<std::uint32_t>(id.sequence_number().to64long()), cloud_.stamp_ns);
     ++published_;
-    const std::int64_t now = clock::mono_ns();
-    if (now - last_report_ns_ > 5'000'000'000LL) {
-      last_report_ns_ = now;
-      log_stats("running");
-    }
   }
   void log_stats(const char* what) {
     const auto& s = builder_.stats();
-    KART_LOG_INFO(kLog, "LiDAR %s: %llu clouds published (last %zu points); packets %llu ok, %llu bad; UDP %llu "
-                  "datagrams, %llu oversize",
+    const auto& r = builder_.revolution_stats();
+    const auto bad = [&](lidar::BadPacket b) { return static_cast<unsigned long long>(s.bad_count(b)); };
+    KART_LOG_INFO(kLog, "LiDAR %s: %llu clouds published (last %zu points, %llu partial dropped); packets %llu ok, "
+                  "%llu bad (truncated %llu, oversize %llu, wrong size %llu, bad flag %llu, bad azimuth %llu, "
+                  "bad timestamp %llu), %llu out of order, %llu clock jumps, %llu position; UDP %llu datagrams, "
+                  "%llu errors",
                   what, static_cast<unsigned long long>(published_), cloud_.points.size(),
-                  static_cast<unsigned long long>(s.data_packets), static_cast<unsigned long long>(s.bad_total()),
+                  static_cast<unsigned long long>(r.partial_dropped), static_cast<unsigned long long>(s.data_packets),
+                  static_cast<unsigned long long>(s.bad_total()), bad(lidar::BadPacket::truncated),
+                  bad(lidar::BadPacket::oversize), bad(lidar::BadPacket::wrong_size), bad(lidar::BadPacket::bad_flag),
+                  bad(lidar::BadPacket::bad_azimuth), bad(lidar::BadPacket::bad_timestamp),
+                  static_cast<unsigned long long>(r.out_of_order), static_cast<unsigned long long>(r.restarts),
+                  static_cast<unsigned long long>(s.position_packets),
                   static_cast<unsigned long long>(receiver_.stats().datagrams),
-                  static_cast<unsigned long long>(receiver_.stats().oversize));
+                  static_cast<unsigned long long>(receiver_.stats().errors));
   }
 
   lidar::UdpReceiver receiver_;
@@ -127,7 +151,8 @@ class LidarSide {
   PointCloud cloud_;
   kart_bounded::msg::PointCloud2 msg_;
   std::uint64_t published_ = 0;
-  std::int64_t last_report_ns_ = 0;
+  std::atomic<std::int64_t> newest_seq_{0};
+  std::int64_t last_report_ns_ = clock::mono_ns();
 };
 
 // --- Kart side -------------------------------------------------------------------------------------------
@@ -150,10 +175,13 @@ class KartSide {
                   params.watchdog.start_armed ? "starts armed" : "starts latched: re-arm to drive");
   }
 
-  /// Only commands derived from this driver's own clouds are accepted, when the LiDAR side runs here.
-  void expect_source(const eprosima::fastrtps::rtps::GUID_t& cloud_writer) {
+  /// Only commands derived from this driver's own clouds, and from clouds it has already sent, are accepted when
+  /// the LiDAR side runs here.
+  void expect_source(const eprosima::fastrtps::rtps::GUID_t& cloud_writer,
+                     std::function<std::int64_t()> newest_cloud_seq) {
     expect_source_ = true;
     cloud_writer_ = cloud_writer;
+    newest_cloud_seq_ = std::move(newest_cloud_seq);
   }
 
   void on_command(const ackermann_msgs::msg::AckermannDriveStamped& m, const SampleIdentity& source) {
@@ -162,7 +190,18 @@ class KartSide {
     const std::int64_t now_mono = clock::mono_ns();
     if (expect_source_ && source.writer_guid() != cloud_writer_) {
       ++commands_rejected_;
+      ++rejected_foreign_;
       KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "command rejected: not derived from this driver's clouds");
+      return;
+    }
+    // A command naming a cloud not sent yet is forged or corrupt; taken as new, it would also make every real
+    // command after it look old (and so stop the kart) until the clouds caught up with its number.
+    if (expect_source_ && static_cast<std::int64_t>(source.sequence_number().to64long()) > newest_cloud_seq_()) {
+      ++commands_rejected_;
+      ++rejected_ahead_;
+      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "command rejected: it names cloud %lld, the newest sent is %lld",
+                            static_cast<long long>(source.sequence_number().to64long()),
+                            static_cast<long long>(newest_cloud_seq_()));
       return;
     }
     can::CommandArrival a;
@@ -244,19 +283,31 @@ class KartSide {
         last_state_ns = now;
         publish_state();
       }
+      if (now - last_report_ns_ > 5'000'000'000LL) {
+        last_report_ns_ = now;
+        std::lock_guard<std::mutex> lock(mutex_);
+        log_stats_locked("running");
+      }
     }
     // Leave the kart braking: the last frames on the bus are a stop, whatever the VESC's own timeout does.
     std::lock_guard<std::mutex> lock(mutex_);
     watchdog_.estop(clock::mono_ns());
     for (int i = 0; i < 3; ++i) send_setpoint_locked();
-    KART_LOG_INFO(kLog, "CAN stopping: %llu frames sent, %llu commands received, %llu rejected, %llu trips",
-                  static_cast<unsigned long long>(bus_->stats().sent),
-                  static_cast<unsigned long long>(commands_received_),
-                  static_cast<unsigned long long>(commands_rejected_),
-                  static_cast<unsigned long long>(watchdog_.stats().trips));
+    log_stats_locked("stopping");
   }
 
  private:
+  void log_stats_locked(const char* what) {
+    const can::WatchdogStats& w = watchdog_.stats();
+    const auto n = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+    KART_LOG_INFO(kLog, "CAN %s: %llu frames sent, %llu commands received, %llu rejected (too old %llu, repeated %llu, "
+                  "old sequence %llu, not from this driver's clouds %llu, ahead of the newest cloud %llu, "
+                  "non-finite %llu), %llu clamped, %llu trips, %llu re-arms (%llu refused)",
+                  what, n(bus_->stats().sent), n(commands_received_), n(commands_rejected_), n(w.rejected_too_old),
+                  n(w.rejected_repeated), n(w.rejected_old_sequence), n(rejected_foreign_), n(rejected_ahead_),
+                  n(w.bad_commands), n(w.clamped), n(w.trips), n(w.rearms), n(w.rearms_refused));
+  }
+
   void send_setpoint_locked() {
     const std::int64_t now = clock::mono_ns();
     const can::WatchdogOutput out = watchdog_.tick(now);
@@ -340,6 +391,7 @@ class KartSide {
   bool pending_send_ = false;
   bool expect_source_ = false;
   eprosima::fastrtps::rtps::GUID_t cloud_writer_;
+  std::function<std::int64_t()> newest_cloud_seq_;
   bool have_seq_ = false;
   std::uint32_t last_seq_ = 0;
   std::uint32_t last_latency_seq_ = 0xFFFFFFFF;
@@ -348,6 +400,8 @@ class KartSide {
   can::WatchdogState last_state_ = can::WatchdogState::latched;
   can::TripCause last_cause_ = can::TripCause::startup;
   std::uint64_t commands_received_ = 0, commands_rejected_ = 0, feedback_received_ = 0;
+  std::uint64_t rejected_foreign_ = 0, rejected_ahead_ = 0;
+  std::int64_t last_report_ns_ = clock::mono_ns();
   std::int64_t pending_command_ns_ = 0;  ///< arrival of the newest accepted command not yet on the bus
   LatencySamples command_to_frame_{"command sample in -> CAN frame written"};
 
@@ -388,7 +442,8 @@ int run(const Options& o) {
   if (!o.no_lidar) lidar_side = std::make_unique<LidarSide>(lidar_params, participant, latency);
   if (!o.no_can) {
     kart_side = std::make_unique<KartSide>(can_params, vehicle, dbc_path, participant, latency);
-    if (lidar_side) kart_side->expect_source(lidar_side->writer_guid());
+    if (lidar_side)
+      kart_side->expect_source(lidar_side->writer_guid(), [l = lidar_side.get()] { return l->newest_cloud_seq(); });
   }
   dds::ReaderHandle cmd_reader, request_reader;
   if (kart_side) {

@@ -1,11 +1,19 @@
 // `kart topic pub|echo`: publish deterministic test samples on a kart topic, or print what arrives, one JSON line
 // per sample with a content digest. For checking a DDS setup by hand (two machines, a container, a ROS 2 laptop)
 // and for the integration tests, which compare the digests of what was sent and what arrived.
+// For fault tests on rt/kart/cmd: `echo --record FILE` writes every command (content, stamp and the cloud it was
+// derived from) as a JSON line, and `pub --replay FILE` sends them again, with their old stamps or restamped
+// (--stamp-offset-s) and with their source sequence shifted (--source-seq-offset), as a replay or a forgery would.
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
+#include <sstream>
 #include <string>
 #include <string_view>
+#include <type_traits>
+#include <vector>
 
 #include "command.hpp"
 #include "framework/convert.hpp"
@@ -192,9 +200,94 @@ struct Options {
   int wait_readers = 1;
   bool go_on_stdin = false;
   bool ros_types = false;
+  bool live = false;
   double timeout_s = 30.0;
+  std::string record;                    // echo: write the commands received here (rt/kart/cmd)
+  std::string replay;                    // pub: send the commands recorded here (rt/kart/cmd)
+  std::optional<double> stamp_offset_s;  // pub: stamp each sample at wall-clock now plus this
+  std::int64_t source_seq_offset = 0;    // pub --replay: shift the source sequence by this
   DdsOptions dds;
 };
+
+// One recorded command: what the planner sent and which cloud it named (its related sample identity).
+struct RecordedCommand {
+  ackermann_msgs::msg::AckermannDriveStamped msg;
+  eprosima::fastrtps::rtps::SampleIdentity source;
+};
+
+std::string record_line(const ackermann_msgs::msg::AckermannDriveStamped& m,
+                        const eprosima::fastrtps::rtps::SampleIdentity& source) {
+  std::ostringstream guid;
+  guid << source.writer_guid();
+  char buf[512];
+  // %.9g prints a float so that it reads back to the same value.
+  std::snprintf(buf, sizeof buf,
+                "{\"stamp_ns\":%lld,\"frame_id\":\"%s\",\"steering_rad\":%.9g,\"steering_velocity\":%.9g,"
+                "\"speed_mps\":%.9g,\"accel_mps2\":%.9g,\"jerk\":%.9g,\"source\":\"%s\",\"source_seq\":%lld}",
+                static_cast<long long>(from_time(m.header().stamp())), m.header().frame_id().c_str(),
+                m.drive().steering_angle(), m.drive().steering_angle_velocity(), m.drive().speed(),
+                m.drive().acceleration(), m.drive().jerk(), guid.str().c_str(),
+                static_cast<long long>(source.sequence_number().to64long()));
+  return buf;
+}
+
+// The value after "key": in one of our own record lines (flat JSON, no nesting).
+std::optional<std::string> field(const std::string& line, const std::string& key) {
+  const std::string k = "\"" + key + "\":";
+  const auto at = line.find(k);
+  if (at == std::string::npos) return std::nullopt;
+  const auto b = at + k.size();
+  if (b < line.size() && line[b] == '"') {
+    const auto e = line.find('"', b + 1);
+    if (e == std::string::npos) return std::nullopt;
+    return line.substr(b + 1, e - b - 1);
+  }
+  const auto e = line.find_first_of(",}", b);
+  return line.substr(b, e == std::string::npos ? std::string::npos : e - b);
+}
+
+std::vector<RecordedCommand> load_recording(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw cli::UsageError("cannot read the recording '" + path + "'");
+  std::vector<RecordedCommand> out;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (line.empty()) continue;
+    const std::string where = path + ":" + std::to_string(n) + ": ";
+    auto number = [&](const char* key) {
+      const auto v = field(line, key);
+      if (!v) throw cli::UsageError(where + "no \"" + key + "\" in the line");
+      try {
+        std::size_t used = 0;
+        const double d = std::stod(*v, &used);
+        if (used == v->size()) return d;
+      } catch (const std::exception&) {
+      }
+      throw cli::UsageError(where + "\"" + key + "\" is not a number: '" + *v + "'");
+    };
+    const auto guid = field(line, "source");
+    if (!guid) throw cli::UsageError(where + "no \"source\" in the line");
+    std::istringstream g(*guid);
+    eprosima::fastrtps::rtps::GUID_t writer;
+    g >> writer;
+    if (g.fail() || writer == eprosima::fastrtps::rtps::c_Guid_Unknown)
+      throw cli::UsageError(where + "\"source\" is not a GUID: '" + *guid + "'");
+    RecordedCommand r;
+    r.source.writer_guid(writer);
+    r.source.sequence_number(
+        eprosima::fastrtps::rtps::SequenceNumber_t(static_cast<std::uint64_t>(number("source_seq"))));
+    r.msg.header().stamp(to_time(static_cast<std::int64_t>(number("stamp_ns"))));
+    r.msg.header().frame_id(field(line, "frame_id").value_or("base"));
+    r.msg.drive().steering_angle(static_cast<float>(number("steering_rad")));
+    r.msg.drive().steering_angle_velocity(static_cast<float>(number("steering_velocity")));
+    r.msg.drive().speed(static_cast<float>(number("speed_mps")));
+    r.msg.drive().acceleration(static_cast<float>(number("accel_mps2")));
+    r.msg.drive().jerk(static_cast<float>(number("jerk")));
+    out.push_back(std::move(r));
+  }
+  if (out.empty()) throw cli::UsageError("the recording '" + path + "' holds no command");
+  return out;
+}
 
 void print_line(const char* event, const std::string& topic, int index, std::int64_t stamp_ns, std::size_t size,
                 const std::string& digest) {
@@ -205,6 +298,13 @@ void print_line(const char* event, const std::string& topic, int index, std::int
 
 template <typename Traits>
 int publish(Participant& p, const Options& o, const char* type, const char* profile) {
+  std::vector<RecordedCommand> recording;
+  if constexpr (std::is_same_v<typename Traits::Type, ackermann_msgs::msg::AckermannDriveStamped>) {
+    if (!o.replay.empty()) recording = load_recording(o.replay);
+  }
+  const int count = recording.empty() ? o.count
+                    : o.count > 0     ? std::min(o.count, static_cast<int>(recording.size()))
+                                      : static_cast<int>(recording.size());
   auto writer = p.make_writer<Traits>(o.topic, type, profile);
   if (o.wait_readers > 0 && !writer.wait_for_matched(o.wait_readers, std::chrono::milliseconds(
                                                                           static_cast<int>(o.timeout_s * 1000)))) {
@@ -220,11 +320,34 @@ int publish(Participant& p, const Options& o, const char* type, const char* prof
   typename Traits::Type msg;
   const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / o.rate_hz));
   auto next = std::chrono::steady_clock::now();
-  for (int i = 0; i < o.count && !Shutdown::requested(); ++i) {
+  for (int i = 0; i < count && !Shutdown::requested(); ++i) {
     fill(msg, i, o.size);
+    bool ok;
+    if constexpr (std::is_same_v<typename Traits::Type, ackermann_msgs::msg::AckermannDriveStamped>) {
+      if (!recording.empty()) msg = recording[static_cast<std::size_t>(i)].msg;
+    }
+    if (o.stamp_offset_s)
+      msg.header().stamp(to_time(clock::wall_ns() + static_cast<std::int64_t>(*o.stamp_offset_s * 1e9)));
+    if (!recording.empty()) {
+      // A replay names the cloud the recorded command named, with its sequence shifted as asked.
+      eprosima::fastrtps::rtps::SampleIdentity source = recording[static_cast<std::size_t>(i)].source;
+      source.sequence_number(eprosima::fastrtps::rtps::SequenceNumber_t(
+          static_cast<std::uint64_t>(source.sequence_number().to64long() + o.source_seq_offset)));
+      ok = writer.write(msg, source);
+    } else if (o.live) {
+      // As a live source would: stamped now, and naming a related sample with a rising sequence (a planner names
+      // the cloud a command was computed from), so that a driver's age and sequence checks accept the samples.
+      msg.header().stamp(to_time(clock::wall_ns()));
+      eprosima::fastrtps::rtps::SampleIdentity related;
+      related.writer_guid(writer.guid());
+      related.sequence_number(eprosima::fastrtps::rtps::SequenceNumber_t(0, static_cast<std::uint32_t>(i + 1)));
+      ok = writer.write(msg, related);
+    } else {
+      ok = writer.write(msg);
+    }
     Digest d;
     const std::size_t n = digest_of(d, msg);
-    if (!writer.write(msg)) {
+    if (!ok) {
       std::fprintf(stderr, "kart topic pub: write %d failed\n", i);
       return 1;
     }
@@ -238,8 +361,22 @@ int publish(Participant& p, const Options& o, const char* type, const char* prof
 template <typename Traits>
 int echo(Participant& p, const Options& o, const char* type, const char* profile) {
   std::atomic<int> received{0};
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> record{nullptr, &std::fclose};
+  if (!o.record.empty()) {
+    record.reset(std::fopen(o.record.c_str(), "w"));
+    if (!record) throw std::runtime_error("cannot write the recording '" + o.record + "'");
+  }
   auto reader = p.make_reader<Traits>(o.topic, type, profile,
-                                      [&](const typename Traits::Type& m, const eprosima::fastdds::dds::SampleInfo&) {
+                                      [&](const typename Traits::Type& m, const eprosima::fastdds::dds::SampleInfo& info) {
+                                        if constexpr (std::is_same_v<typename Traits::Type,
+                                                                     ackermann_msgs::msg::AckermannDriveStamped>) {
+                                          if (record) {
+                                            std::fprintf(record.get(), "%s\n",
+                                                         record_line(m, info.related_sample_identity).c_str());
+                                            std::fflush(record.get());
+                                          }
+                                        }
+                                        (void)info;
                                         Digest d;
                                         const std::size_t n = digest_of(d, m);
                                         const int i = received.fetch_add(1);
@@ -274,6 +411,11 @@ int run(const Options& o) {
     return Pub ? publish<T>(p, o, type, wprofile) : echo<T>(p, o, type, rprofile);
   };
   const std::string& t = o.topic;
+  if ((!o.record.empty() || !o.replay.empty()) && t != topic::kCmd)
+    throw cli::UsageError(std::string("--record and --replay are for ") + topic::kCmd + " only");
+  if (o.source_seq_offset != 0 && o.replay.empty())
+    throw cli::UsageError("--source-seq-offset shifts the sources of a --replay");
+  if (!o.replay.empty() && o.live) throw cli::UsageError("--replay and --live do not go together");
   if (t == topic::kPoints || t == topic::kPointsNonGround) {
     if (o.ros_types && !Pub) return echo<RosCloudTraits>(p, o, type_name::kPointCloud2, profile::kSensorReader);
     return go(CloudTraits{}, type_name::kPointCloud2, profile::kLargeWriter, profile::kLargeReader);
@@ -321,6 +463,18 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       pub->add_option("--rate-hz", o->rate_hz, "publishing rate")->capture_default_str()->check(CLI::Range(0.1, 10000.0));
       pub->add_option("--wait-readers", o->wait_readers, "wait for this many readers first")->capture_default_str();
       pub->add_flag("--go-on-stdin", o->go_on_stdin, "after the readers matched, wait for a line on stdin");
+      pub->add_option("--replay", o->replay,
+                      "send the commands recorded by `echo --record` (rt/kart/cmd; --count 0 sends them all)");
+      pub->add_option("--stamp-offset-s", o->stamp_offset_s,
+                      "stamp each sample at wall-clock now plus this (negative: in the past); default: the test "
+                      "stamps, or the recorded ones with --replay");
+      pub->add_option("--source-seq-offset", o->source_seq_offset,
+                      "with --replay: shift the cloud sequence each command names by this (a wrong frame counter)");
+      echo->add_option("--record", o->record,
+                       "write each command received (content, stamp, source cloud) to this file (rt/kart/cmd)");
+      pub->add_flag("--live", o->live,
+                    "stamp samples with the current time and name a related sample numbered 1, 2, ... (what a "
+                    "driver needs to accept commands)");
       echo->add_flag("--ros-types", o->ros_types, "read with the unbounded ROS-shaped types, as a ROS 2 tool would");
       return [o, pub, list]() -> int {
         if (list->parsed()) {

@@ -213,6 +213,35 @@ TEST(WatchdogTest, RampStartsFromTheMeasuredSpeedWhenFresh) {
   EXPECT_NEAR(o.setpoint.speed_mps, 7.0, 1e-9);
 }
 
+TEST(WatchdogTest, TheStopRampBrakesAtItsOwnDeceleration) {
+  // A speed setpoint alone is followed with the drive's lag; the brake makes the ramp's deceleration real at once.
+  Watchdog wd(armed_params(), VehicleParams{});
+  drive(wd, 0, 5);
+  wd.on_feedback(5.0, 4 * kPeriod);
+  const std::int64_t last_command = 4 * kPeriod;
+  const std::int64_t t = first_brake_tick(wd, last_command + kPeriod, last_command + 1000 * kMs);
+  ASSERT_GT(t, 0);
+  WatchdogOutput o = wd.tick(t + kPeriod);
+  EXPECT_EQ(o.state, WatchdogState::tripped);
+  EXPECT_DOUBLE_EQ(o.setpoint.brake_fraction, 1.0);  // 1 = max_decel_mps2, the ramp's rate
+  EXPECT_LT(o.setpoint.speed_mps, 5.0);
+}
+
+TEST(WatchdogTest, LatchedWhileTheKartStillMovesKeepsBrakingFully) {
+  Watchdog wd(armed_params(), VehicleParams{});
+  drive(wd, 0, 5);
+  wd.on_feedback(3.0, 4 * kPeriod);
+  wd.estop(4 * kPeriod);
+  // The ramp from 3 m/s ends after 0.5 s; the kart still reports 1 m/s: full brake, then the holding brake.
+  wd.on_feedback(1.0, 4 * kPeriod + 600 * kMs);
+  WatchdogOutput o = wd.tick(4 * kPeriod + 600 * kMs);
+  EXPECT_EQ(o.state, WatchdogState::latched);
+  EXPECT_DOUBLE_EQ(o.setpoint.brake_fraction, 1.0);
+  wd.on_feedback(0.0, 4 * kPeriod + 900 * kMs);
+  o = wd.tick(4 * kPeriod + 900 * kMs);
+  EXPECT_DOUBLE_EQ(o.setpoint.brake_fraction, 0.3);
+}
+
 TEST(WatchdogTest, NonFiniteCommandTripsImmediately) {
   Watchdog wd(armed_params(), VehicleParams{});
   drive(wd, 0, 5);
