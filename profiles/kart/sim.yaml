@@ -7,7 +7,7 @@ sim:
   step_s: 0.005                 # model and evaluation step
   max_sim_time_s: 900.0
   standstill_end_s: 3.0         # a kart stopped this long after moving ends the run
-  open_track_end_margin_m: 2.0
+  open_track_end_margin_m: 3.0  # the base this close to the end: the front is 1.5 m ahead, and stops 0.5 m short
   cone_shape: auto              # auto: kart cones on built-in and generated tracks, FS cones on track files
   auto_arm: true                # act as the operator: re-arm the kart when it stands latched
   lidar:

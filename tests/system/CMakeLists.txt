@@ -1,5 +1,14 @@
-# System tests: the whole stack as separate processes (kart up --sim), the SocketCAN backend in a VM.
+# System tests: the whole stack as separate processes (kart up --sim), the SocketCAN backend in a VM, the
+# participants in containers.
 kart_add_gtest(NAME test_laps SOURCES test_laps.cpp LIBS kart_test_support LABELS "system" TIMEOUT 1200)
 # UDP traffic on loopback: not at the same time as the test that measures loopback bytes.
 set_tests_properties(test_laps PROPERTIES RESOURCE_LOCK loopback_traffic)
+kart_add_gtest(NAME test_generalisation SOURCES test_generalisation.cpp LIBS kart_test_support LABELS "system" TIMEOUT 2400)
+set_tests_properties(test_generalisation PROPERTIES RESOURCE_LOCK loopback_traffic)
 add_subdirectory(vm)
+add_subdirectory(netns)
+add_subdirectory(security)
+add_subdirectory(soak)
+add_subdirectory(container)
+add_subdirectory(faults)
+add_subdirectory(view)
