@@ -28,7 +28,7 @@ planner:
     max_speed_mps: 12.0
     lat_accel_margin: 0.8        # fraction of vehicle.max_lat_accel_mps2 used in turns
     min_turn_speed_mps: 2.0
-    curvature_window_m: 4.0      # half-width of the local fit that gives the path's curvature
+    curvature_window_m: 5.0      # half-width of the local fit that gives the path's curvature
     free_cost: 60                # the valley floor (walls ~15, valley term ~20) does not slow the kart
     slow_cost: 80
     slow_cost_speed_factor: 0.4
