@@ -8,6 +8,9 @@
 // is too old or out of sequence, or a stop request brakes the kart to a standstill and latches there until an
 // explicit re-arm. Commands that do not name a cloud this driver has sent are rejected too, and every rejection
 // (of a packet or of a command) is counted by reason and reported every 5 s and at exit.
+// While the watchdog brakes, the steering follows the newest planned path (rt/kart/planning/path) by dead reckoning
+// from the kart's feedback, when that path is fresh (kart/control/stop_path.hpp); otherwise it is held.
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -26,6 +29,7 @@
 #include "kart/common/clock.hpp"
 #include "kart/common/log.hpp"
 #include "kart/common/vehicle.hpp"
+#include "kart/control/stop_path.hpp"
 #include "kart/lidar/params.hpp"
 #include "kart/lidar/revolution.hpp"
 #include "kart/lidar/sources.hpp"
@@ -166,6 +170,7 @@ class KartSide {
         bus_(can::open_bus(params.bus)),
         codec_(can::make_codec(vehicle, dbc_path)),
         watchdog_(params.watchdog, vehicle),
+        stop_path_(vehicle),
         latency_(latency) {
     state_writer_ = participant.make_writer<dds::StateTraits>(dds::topic::kVehicleState, dds::type_name::kVehicleState,
                                                               dds::profile::kStateWriter);
@@ -231,6 +236,15 @@ class KartSide {
     pending_send_ = true;
     pending_command_ns_ = now_mono;
     cv_.notify_one();
+  }
+
+  /// The planner's newest path (in `base` at the time of the cloud it came from): what a stop steers along.
+  void on_path(const nav_msgs::msg::Path& m) {
+    std::vector<control::PathPoint> points;
+    points.reserve(m.poses().size());
+    for (const auto& p : m.poses()) points.push_back({p.pose().position().x(), p.pose().position().y()});
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!stop_path_.on_path(points, dds::from_time(m.header().stamp()))) ++paths_unplaced_;
   }
 
   void on_request(const kart_msgs::msg::DriverRequest& m) {
@@ -302,10 +316,10 @@ class KartSide {
     const auto n = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
     KART_LOG_INFO(kLog, "CAN %s: %llu frames sent, %llu commands received, %llu rejected (too old %llu, repeated %llu, "
                   "old sequence %llu, not from this driver's clouds %llu, ahead of the newest cloud %llu, "
-                  "non-finite %llu), %llu clamped, %llu trips, %llu re-arms (%llu refused)",
+                  "non-finite %llu), %llu clamped, %llu trips, %llu re-arms (%llu refused), %llu paths not placed",
                   what, n(bus_->stats().sent), n(commands_received_), n(commands_rejected_), n(w.rejected_too_old),
                   n(w.rejected_repeated), n(w.rejected_old_sequence), n(rejected_foreign_), n(rejected_ahead_),
-                  n(w.bad_commands), n(w.clamped), n(w.trips), n(w.rearms), n(w.rearms_refused));
+                  n(w.bad_commands), n(w.clamped), n(w.trips), n(w.rearms), n(w.rearms_refused), n(paths_unplaced_));
   }
 
   void send_setpoint_locked() {
@@ -320,6 +334,18 @@ class KartSide {
       last_cause_ = out.cause;
     }
     can::DriveCommand sp = out.setpoint;
+    if (out.state == can::WatchdogState::armed) {
+      stop_path_.end_stop();
+    } else {
+      if (!stop_path_.stopping()) {
+        stop_path_.begin_stop(clock::wall_ns());
+        if (out.cause != can::TripCause::startup)
+          KART_LOG_INFO(kLog, "stopping: %s", stop_path_.following() ? "steering along the last planned path"
+                                                                     : "no fresh planned path, steering held");
+      }
+      if (const auto steer = stop_path_.steering())
+        sp.steering_rad = std::clamp(*steer, -vehicle_.max_steering_rad, vehicle_.max_steering_rad);
+    }
     // The frame names the newest command received, also while braking, so a peer can trace and pace on it.
     if (have_seq_) sp.source_seq = static_cast<std::uint8_t>(last_seq_ & 0xFF);
     const can::FrameBatch batch = codec_->encode_command(sp);
@@ -351,6 +377,8 @@ class KartSide {
         feedback_ = fb;
         ++feedback_received_;
         watchdog_.on_feedback(fb.speed_mps, clock::mono_ns());
+        stop_path_.on_odometry(fb.speed_mps, fb.has_steering ? fb.steering_rad : last_setpoint_.steering_rad,
+                               clock::wall_ns());
       }
     }
   }
@@ -384,6 +412,8 @@ class KartSide {
   std::unique_ptr<can::Bus> bus_;
   std::unique_ptr<can::VehicleCodec> codec_;
   can::Watchdog watchdog_;
+  control::StopPathFollower stop_path_;
+  std::uint64_t paths_unplaced_ = 0;  ///< paths from clouds older than the odometry kept (or with bad points)
   LatencyTracker& latency_;
   dds::Writer<kart_msgs::msg::VehicleState> state_writer_;
   std::mutex mutex_;
@@ -445,7 +475,7 @@ int run(const Options& o) {
     if (lidar_side)
       kart_side->expect_source(lidar_side->writer_guid(), [l = lidar_side.get()] { return l->newest_cloud_seq(); });
   }
-  dds::ReaderHandle cmd_reader, request_reader;
+  dds::ReaderHandle cmd_reader, request_reader, path_reader;
   if (kart_side) {
     cmd_reader = participant.make_reader<dds::CmdTraits>(
         dds::topic::kCmd, dds::type_name::kAckermannDriveStamped, dds::profile::kCommandReader,
@@ -457,6 +487,9 @@ int run(const Options& o) {
         [&](const kart_msgs::msg::DriverRequest& m, const eprosima::fastdds::dds::SampleInfo&) {
           kart_side->on_request(m);
         });
+    path_reader = participant.make_reader<dds::PathTraits>(
+        dds::topic::kPath, dds::type_name::kPath, dds::profile::kStateReader,
+        [&](const nav_msgs::msg::Path& m, const eprosima::fastdds::dds::SampleInfo&) { kart_side->on_path(m); });
   }
   std::thread lidar_thread;
   if (lidar_side) lidar_thread = std::thread([&] { lidar_side->run(); });

@@ -1,0 +1,127 @@
+#include "kart/control/stop_path.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "kart/control/pure_pursuit.hpp"
+
+namespace kart::control {
+namespace {
+constexpr std::int64_t kMaxOdometryGapNs = 500'000'000;
+// The kart counts as past the path's end when the nearest remaining point is closer than this ahead of it.
+constexpr double kEndReachedM = 0.3;
+}  // namespace
+
+StopPathFollower::StopPathFollower(const VehicleParams& vehicle, const StopPathParams& params)
+    : vehicle_(vehicle), params_(params) {}
+
+void StopPathFollower::on_odometry(double speed_mps, double steering_rad, std::int64_t now_ns) {
+  if (!std::isfinite(speed_mps) || !std::isfinite(steering_rad)) return;
+  if (!have_pose_) {
+    pose_ = OdomPose{now_ns, 0.0, 0.0, 0.0};
+    have_pose_ = true;
+  } else {
+    const std::int64_t dt_ns = now_ns - pose_.stamp_ns;
+    if (dt_ns <= 0) {
+      if (dt_ns < 0) history_.clear();  // the clock went back: what came before cannot be placed any more
+      pose_.stamp_ns = now_ns;
+    } else if (dt_ns > kMaxOdometryGapNs) {
+      history_.clear();  // a gap: the kart's motion over it is unknown
+      pose_.stamp_ns = now_ns;
+    } else {
+      // The speed of the interval: the mean of its ends; heading at the interval's middle.
+      const double dt = static_cast<double>(dt_ns) * 1e-9;
+      const double v = 0.5 * (speed_mps + speed_mps_);
+      const double yaw_rate = v * std::tan(steering_rad) / vehicle_.wheelbase_m;
+      const double mid = pose_.yaw_rad + 0.5 * yaw_rate * dt;
+      pose_.x_m += v * std::cos(mid) * dt;
+      pose_.y_m += v * std::sin(mid) * dt;
+      pose_.yaw_rad = std::remainder(pose_.yaw_rad + yaw_rate * dt, 2.0 * M_PI);
+      pose_.stamp_ns = now_ns;
+    }
+  }
+  speed_mps_ = speed_mps;
+  history_.push_back(pose_);
+  const auto keep_ns = static_cast<std::int64_t>(params_.odometry_history_s * 1e9);
+  while (history_.size() > 1 && history_.front().stamp_ns < now_ns - keep_ns) history_.pop_front();
+}
+
+std::optional<OdomPose> StopPathFollower::pose_at(std::int64_t stamp_ns) const {
+  if (history_.empty() || stamp_ns < history_.front().stamp_ns) return std::nullopt;
+  if (stamp_ns >= history_.back().stamp_ns) return history_.back();  // a cloud newer than the latest feedback
+  const auto after = std::lower_bound(history_.begin(), history_.end(), stamp_ns,
+                                      [](const OdomPose& p, std::int64_t t) { return p.stamp_ns < t; });
+  if (after == history_.begin()) return *after;
+  const OdomPose& b = *after;
+  const OdomPose& a = *(after - 1);
+  const double f = b.stamp_ns == a.stamp_ns
+                       ? 1.0
+                       : static_cast<double>(stamp_ns - a.stamp_ns) / static_cast<double>(b.stamp_ns - a.stamp_ns);
+  OdomPose p;
+  p.stamp_ns = stamp_ns;
+  p.x_m = a.x_m + f * (b.x_m - a.x_m);
+  p.y_m = a.y_m + f * (b.y_m - a.y_m);
+  p.yaw_rad = a.yaw_rad + f * std::remainder(b.yaw_rad - a.yaw_rad, 2.0 * M_PI);
+  return p;
+}
+
+bool StopPathFollower::on_path(const std::vector<PathPoint>& points_base, std::int64_t cloud_stamp_ns) {
+  if (points_base.empty()) return false;
+  const auto at = pose_at(cloud_stamp_ns);
+  if (!at) return false;
+  const double c = std::cos(at->yaw_rad), s = std::sin(at->yaw_rad);
+  std::vector<PathPoint> odom;
+  odom.reserve(points_base.size());
+  for (const PathPoint& p : points_base) {
+    if (!std::isfinite(p.x_m) || !std::isfinite(p.y_m)) return false;
+    odom.push_back({at->x_m + c * p.x_m - s * p.y_m, at->y_m + s * p.x_m + c * p.y_m});
+  }
+  path_odom_ = std::move(odom);
+  path_stamp_ns_ = cloud_stamp_ns;
+  return true;
+}
+
+void StopPathFollower::begin_stop(std::int64_t now_ns) {
+  stopping_ = true;
+  follow_ = !path_odom_.empty() &&
+            static_cast<double>(now_ns - path_stamp_ns_) * 1e-9 <= params_.max_path_age_s;
+}
+
+void StopPathFollower::end_stop() {
+  stopping_ = false;
+  follow_ = false;
+}
+
+std::optional<double> StopPathFollower::steering() const {
+  if (!following()) return std::nullopt;
+  // The path in the current `base` frame, from its point nearest the kart on.
+  const double c = std::cos(pose_.yaw_rad), s = std::sin(pose_.yaw_rad);
+  std::vector<PathPoint> base;
+  base.reserve(path_odom_.size());
+  std::size_t nearest = 0;
+  double nearest_d2 = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < path_odom_.size(); ++i) {
+    const double dx = path_odom_[i].x_m - pose_.x_m, dy = path_odom_[i].y_m - pose_.y_m;
+    const PathPoint b{c * dx + s * dy, -s * dx + c * dy};
+    const double d2 = b.x_m * b.x_m + b.y_m * b.y_m;
+    if (d2 < nearest_d2) {
+      nearest_d2 = d2;
+      nearest = i;
+    }
+    base.push_back(b);
+  }
+  std::vector<PathPoint> ahead;
+  for (std::size_t i = nearest; i < base.size(); ++i)
+    if (base[i].x_m > 0.0) ahead.push_back(base[i]);
+  if (ahead.empty() || (ahead.size() == 1 && ahead.back().x_m < kEndReachedM)) return std::nullopt;
+  const double lookahead = std::clamp(params_.lookahead_gain_s * std::abs(speed_mps_), params_.min_lookahead_m,
+                                      params_.max_lookahead_m);
+  const int k = select_pursuit_point(ahead, lookahead);
+  const PathPoint& target = ahead[static_cast<std::size_t>(k)];
+  if (std::hypot(target.x_m, target.y_m) < kEndReachedM) return std::nullopt;
+  return steering_from_curvature(pure_pursuit_curvature(target.x_m, target.y_m), vehicle_.wheelbase_m,
+                                 vehicle_.max_steering_rad);
+}
+
+}  // namespace kart::control
