@@ -70,6 +70,12 @@ void to_msg(const PointCloud& cloud, kart_bounded::msg::PointCloud2& msg) {
   msg.is_dense(dense);
 }
 
+void reserve(kart_bounded::msg::PointCloud2& msg, std::size_t points) {
+  msg.data().reserve(static_cast<std::size_t>(kPointStep) * points);
+}
+
+void reserve(PointCloud& cloud, std::size_t points) { cloud.points.reserve(points); }
+
 bool from_msg(const kart_bounded::msg::PointCloud2& msg, PointCloud& cloud, const char** reason) {
   cloud.points.clear();
   cloud.stamp_ns = from_time(msg.header().stamp());

@@ -1,5 +1,6 @@
 #pragma once
 // Conversions between the core types (kart/common/types.hpp) and the IDL messages, done once at the boundary.
+#include <cstddef>
 #include <cstdint>
 
 #include "kart/common/types.hpp"
@@ -16,6 +17,15 @@ void to_msg(const PointCloud& cloud, kart_bounded::msg::PointCloud2& msg);
 /// Reads a PointCloud2 into a cloud. Fields are found by name and type; returns false with a reason when the layout
 /// lacks x, y or z as float32, or sizes do not add up (the cloud is then left empty).
 bool from_msg(const kart_bounded::msg::PointCloud2& msg, PointCloud& cloud, const char** reason);
+
+/// Points a cloud buffer holds from the start: a VLP-16 revolution at its slowest rotation (300 rpm, 5 Hz) with a
+/// single return, 300,000 points/s / 5. Buffers reserved for it never reallocate as the clouds vary in size (each
+/// new largest cloud would otherwise move them, and the heap's resident size creeps up in steps); the pages a
+/// reservation leaves untouched cost address space, not memory.
+inline constexpr std::size_t kReservedCloudPoints = 60000;
+/// Reserves the cloud's buffers for `points` points (message: 24 bytes each).
+void reserve(kart_bounded::msg::PointCloud2& msg, std::size_t points = kReservedCloudPoints);
+void reserve(PointCloud& cloud, std::size_t points = kReservedCloudPoints);
 
 /// The cost grid as an OccupancyGrid in `base`: width = cols, height = rows, origin yaw -90 deg (see CostGrid).
 void to_msg(const CostGrid& grid, kart_bounded::msg::OccupancyGrid& msg);

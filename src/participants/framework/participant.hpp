@@ -151,9 +151,11 @@ class Participant {
   template <typename Traits>
   Writer<typename Traits::Type> make_writer(const std::string& topic, const std::string& type_name,
                                             const std::string& profile);
+  /// `prepare` (optional) is applied once to the sample the listener takes into, e.g. to reserve its buffers.
   template <typename Traits>
   ReaderHandle make_reader(const std::string& topic, const std::string& type_name, const std::string& profile,
-                           SampleCallback<typename Traits::Type> callback);
+                           SampleCallback<typename Traits::Type> callback,
+                           const std::function<void(typename Traits::Type&)>& prepare = {});
 
   /// One line: the file, the participant profile, the transports, the domain.
   const std::string& description() const { return description_; }
@@ -204,7 +206,10 @@ class ReaderListenerBase : public eprosima::fastdds::dds::DataReaderListener {
 template <typename T>
 class ReaderListener final : public ReaderListenerBase {
  public:
-  ReaderListener(std::string topic, SampleCallback<T> cb) : ReaderListenerBase(std::move(topic)), cb_(std::move(cb)) {}
+  ReaderListener(std::string topic, SampleCallback<T> cb, const std::function<void(T&)>& prepare)
+      : ReaderListenerBase(std::move(topic)), cb_(std::move(cb)) {
+    if (prepare) prepare(sample_);
+  }
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     eprosima::fastdds::dds::SampleInfo info;
     for (;;) {
@@ -241,9 +246,11 @@ Writer<typename Traits::Type> Participant::make_writer(const std::string& topic,
 
 template <typename Traits>
 ReaderHandle Participant::make_reader(const std::string& topic, const std::string& type_name,
-                                      const std::string& profile, SampleCallback<typename Traits::Type> callback) {
+                                      const std::string& profile, SampleCallback<typename Traits::Type> callback,
+                                      const std::function<void(typename Traits::Type&)>& prepare) {
   eprosima::fastdds::dds::TypeSupport type(new typename Traits::PubSub());
-  auto listener = std::make_unique<detail::ReaderListener<typename Traits::Type>>(topic, std::move(callback));
+  auto listener =
+      std::make_unique<detail::ReaderListener<typename Traits::Type>>(topic, std::move(callback), prepare);
   ReaderHandle r;
   r.matched_ = listener->matched;
   r.lost_ = listener->lost;

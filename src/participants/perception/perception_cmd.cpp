@@ -72,11 +72,19 @@ int run(const Options& o) {
           box.full = true;
         }
         box.cv.notify_one();
-      });
+      },
+      [](kart_bounded::msg::PointCloud2& sample) { dds::reserve(sample); });
 
+  // Every cloud-sized buffer reserved for the largest revolution once: none moves as the clouds vary.
   kart_bounded::msg::PointCloud2 msg;
+  dds::reserve(msg);
+  {
+    std::lock_guard<std::mutex> lock(box.mutex);
+    dds::reserve(box.pending);
+  }
   SampleIdentity id;
   PointCloud cloud;
+  dds::reserve(cloud);
   CostGrid grid;
   perception::FrameStats stats;
   kart_bounded::msg::OccupancyGrid grid_msg;
