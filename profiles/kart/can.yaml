@@ -12,3 +12,9 @@ can:
     hold_brake_fraction: 0.3     # brake held while latched
     sequence_modulus: 0          # 0: 32-bit sequences (DDS); 16 for the CAN rolling counter
     start_armed: false           # start latched: an explicit re-arm starts the run
+  stop_path:                     # a controlled stop steers along the newest planned path (kart/control/stop_path.hpp)
+    max_path_age_s: 0.5          # a path from an older cloud when the stop begins is not followed: steering held
+    lookahead_gain_s: 0.5        # pursuit point 0.5 s of travel ahead,
+    min_lookahead_m: 2.0         # at least 2 m
+    max_lookahead_m: 6.0         # and at most 6 m
+    odometry_history_s: 2.0      # feedback kept to place a path planned from an older cloud

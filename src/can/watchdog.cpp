@@ -88,6 +88,7 @@ void CanParams::validate() const {
   config::require_that(1.0 / send_rate_hz < watchdog.timeout_s, "can", "send_rate_hz",
                        "the send period must be shorter than watchdog.timeout_s");
   watchdog.validate();
+  stop_path.validate();
 }
 
 CanParams load_can_params(config::Reader& r) {
@@ -98,6 +99,10 @@ CanParams load_can_params(config::Reader& r) {
   if (r.has("watchdog")) {
     config::Reader w = r.child("watchdog");
     p.watchdog = load_watchdog_params(w);
+  }
+  if (r.has("stop_path")) {
+    config::Reader s = r.child("stop_path");
+    p.stop_path = control::load_stop_path_params(s);
   }
   r.finish();
   p.validate();

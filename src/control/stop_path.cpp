@@ -13,8 +13,34 @@ constexpr std::int64_t kMaxOdometryGapNs = 500'000'000;
 constexpr double kEndReachedM = 0.3;
 }  // namespace
 
+void StopPathParams::validate() const {
+  const std::string w = "stop_path";
+  const auto in = [](double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+  config::require_that(in(max_path_age_s, 0.0, 5.0), w, "max_path_age_s", "must be in [0, 5] s");
+  config::require_that(in(lookahead_gain_s, 0.0, 5.0), w, "lookahead_gain_s", "must be in [0, 5] s");
+  config::require_that(in(min_lookahead_m, 0.1, 50.0), w, "min_lookahead_m", "must be in [0.1, 50] m");
+  config::require_that(in(max_lookahead_m, min_lookahead_m, 50.0), w, "max_lookahead_m",
+                       "must be in [min_lookahead_m, 50] m");
+  config::require_that(in(odometry_history_s, max_path_age_s, 60.0), w, "odometry_history_s",
+                       "must be in [max_path_age_s, 60] s (a path must be placeable while it may be followed)");
+}
+
+StopPathParams load_stop_path_params(config::Reader& r) {
+  StopPathParams p;
+  r.get("max_path_age_s", p.max_path_age_s);
+  r.get("lookahead_gain_s", p.lookahead_gain_s);
+  r.get("min_lookahead_m", p.min_lookahead_m);
+  r.get("max_lookahead_m", p.max_lookahead_m);
+  r.get("odometry_history_s", p.odometry_history_s);
+  r.finish();
+  p.validate();
+  return p;
+}
+
 StopPathFollower::StopPathFollower(const VehicleParams& vehicle, const StopPathParams& params)
-    : vehicle_(vehicle), params_(params) {}
+    : vehicle_(vehicle), params_(params) {
+  params_.validate();
+}
 
 void StopPathFollower::on_odometry(double speed_mps, double steering_rad, std::int64_t now_ns) {
   if (!std::isfinite(speed_mps) || !std::isfinite(steering_rad)) return;

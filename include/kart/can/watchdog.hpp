@@ -35,6 +35,7 @@
 #include "kart/can/codec.hpp"
 #include "kart/common/config.hpp"
 #include "kart/common/vehicle.hpp"
+#include "kart/control/stop_path.hpp"
 
 namespace kart::can {
 
@@ -61,6 +62,7 @@ struct CanParams {
   std::string dbc = "can/kart.dbc";  ///< DBC database, relative to the profiles folder unless absolute
   double send_rate_hz = 50.0;        ///< setpoint rate: the VESC and kart ECU expect 20 ms frames
   WatchdogParams watchdog;
+  control::StopPathParams stop_path;  ///< how the driver steers while the watchdog brakes
   void validate() const;
 };
 /// Reads the `can:` map (unknown keys rejected) and validates it.

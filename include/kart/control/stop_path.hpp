@@ -13,6 +13,7 @@
 #include <optional>
 #include <vector>
 
+#include "kart/common/config.hpp"
 #include "kart/common/vehicle.hpp"
 #include "kart/control/path.hpp"
 
@@ -27,7 +28,12 @@ struct StopPathParams {
   double max_lookahead_m = 6.0;
   /// s. Odometry kept for placing a path planned from an older cloud.
   double odometry_history_s = 2.0;
+
+  /// Throws config::ConfigError naming the field.
+  void validate() const;
 };
+/// Reads the `stop_path:` map of profiles/kart/can.yaml (unknown keys rejected) and validates it.
+StopPathParams load_stop_path_params(config::Reader& reader);
 
 /// A pose in the odometry frame (where the dead reckoning started).
 struct OdomPose {

@@ -170,7 +170,7 @@ class KartSide {
         bus_(can::open_bus(params.bus)),
         codec_(can::make_codec(vehicle, dbc_path)),
         watchdog_(params.watchdog, vehicle),
-        stop_path_(vehicle),
+        stop_path_(vehicle, params.stop_path),
         latency_(latency) {
     state_writer_ = participant.make_writer<dds::StateTraits>(dds::topic::kVehicleState, dds::type_name::kVehicleState,
                                                               dds::profile::kStateWriter);

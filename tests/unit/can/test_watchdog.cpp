@@ -326,6 +326,13 @@ TEST(WatchdogParamsTest, LoadsTheShippedProfileAndRejectsUnknownKeys) {
   EXPECT_THROW(load_watchdog_params(bad), config::ConfigError);
   auto neg = config::Reader::from_string("timeout_s: -1\n");
   EXPECT_THROW(load_watchdog_params(neg), config::ConfigError);
+  // The stop's steering along the planned path: loaded from the same file, checked the same way.
+  EXPECT_DOUBLE_EQ(p.stop_path.max_path_age_s, 0.5);
+  EXPECT_DOUBLE_EQ(p.stop_path.max_lookahead_m, 6.0);
+  auto short_lookahead = config::Reader::from_string("stop_path:\n  min_lookahead_m: 3.0\n  max_lookahead_m: 2.0\n");
+  EXPECT_THROW(load_can_params(short_lookahead), config::ConfigError);
+  auto typo = config::Reader::from_string("stop_path:\n  max_path_age: 0.5\n");
+  EXPECT_THROW(load_can_params(typo), config::ConfigError);
 }
 
 }  // namespace
