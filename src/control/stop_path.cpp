@@ -108,9 +108,9 @@ bool StopPathFollower::on_path(const std::vector<PathPoint>& points_base, std::i
   return true;
 }
 
-void StopPathFollower::begin_stop(std::int64_t now_ns) {
+void StopPathFollower::begin_stop(std::int64_t now_ns, bool follow) {
   stopping_ = true;
-  follow_ = !path_odom_.empty() &&
+  follow_ = follow && !path_odom_.empty() &&
             static_cast<double>(now_ns - path_stamp_ns_) * 1e-9 <= params_.max_path_age_s;
 }
 

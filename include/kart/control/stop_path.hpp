@@ -51,8 +51,9 @@ class StopPathFollower {
   /// A planned path: points in `base` at the time of the cloud it was planned from (`cloud_stamp_ns`). Placed in
   /// the odometry frame with the pose at that time; a path from before the odometry history is ignored (false).
   bool on_path(const std::vector<PathPoint>& points_base, std::int64_t cloud_stamp_ns);
-  /// The stop begins at `now_ns`: from now on steering() follows the newest path, if it is fresh enough.
-  void begin_stop(std::int64_t now_ns);
+  /// The stop begins at `now_ns`: from now on steering() follows the newest path, if it is fresh enough and
+  /// `follow` (false: this stop holds the steering, e.g. one the planner asked for).
+  void begin_stop(std::int64_t now_ns, bool follow = true);
   /// The stop is over (re-armed): steering() says nothing until the next begin_stop().
   void end_stop();
   /// During a stop: the road-wheel angle that follows the path from the current pose; nothing when there is no

@@ -338,10 +338,15 @@ class KartSide {
       stop_path_.end_stop();
     } else {
       if (!stop_path_.stopping()) {
-        stop_path_.begin_stop(clock::wall_ns());
+        // Along the path when the commands stopped coming (or the operator stopped the kart); not when the planner
+        // itself asked for the stop: its last path then led to what made it stop (a dead end, a wall).
+        const bool follow = out.cause == can::TripCause::no_command || out.cause == can::TripCause::estop;
+        stop_path_.begin_stop(clock::wall_ns(), follow);
         if (out.cause != can::TripCause::startup)
-          KART_LOG_INFO(kLog, "stopping: %s", stop_path_.following() ? "steering along the last planned path"
-                                                                     : "no fresh planned path, steering held");
+          KART_LOG_INFO(kLog, "stopping: %s",
+                        stop_path_.following() ? "steering along the last planned path"
+                        : follow               ? "no fresh planned path, steering held"
+                                               : "the planner asked for the stop, steering held");
       }
       if (const auto steer = stop_path_.steering())
         sp.steering_rad = std::clamp(*steer, -vehicle_.max_steering_rad, vehicle_.max_steering_rad);

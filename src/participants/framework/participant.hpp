@@ -107,6 +107,15 @@ class Writer {
   int matched() const { return matched_ ? matched_->load() : 0; }
   /// Waits until at least `n` readers matched; false on timeout.
   bool wait_for_matched(int n, std::chrono::milliseconds timeout) const;
+  /// Reliable writers: waits until every matched reader has acknowledged what was written; false on timeout. A
+  /// program that writes once and exits must wait: a sample lost on the way (or sent before the reader had
+  /// matched this writer) is repaired only while the writer lives.
+  bool wait_for_acknowledgments(std::chrono::milliseconds timeout) const {
+    const auto ms = timeout.count();
+    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(
+               static_cast<std::int32_t>(ms / 1000), static_cast<std::uint32_t>((ms % 1000) * 1000000))) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
   eprosima::fastdds::dds::DataWriter* raw() const { return writer_; }
   const eprosima::fastrtps::rtps::GUID_t guid() const { return writer_->guid(); }
 

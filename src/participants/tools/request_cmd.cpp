@@ -1,6 +1,7 @@
 // `kart request rearm|stop`: what an operator sends to the driver. A re-arm names the trip count the driver
 // reports in rt/kart/vehicle/state, so it is read from there first; the driver still applies its own rule
 // (standstill, fresh commands). A stop brakes the kart to a standstill and latches it.
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 
@@ -53,6 +54,12 @@ int run_request(const RequestOptions& o) {
   req.reason(o.reason);
   if (!writer.write(req)) {
     std::fprintf(stderr, "kart request: the write failed\n");
+    return 1;
+  }
+  // Reliable delivery needs the writer alive until the driver has the request: exit only once it acknowledged.
+  if (!writer.wait_for_acknowledgments(std::max(timeout, std::chrono::milliseconds(1000)))) {
+    std::fprintf(stderr, "kart request: the driver did not acknowledge the %s request within %.1f s\n",
+                 o.kind.c_str(), std::max(o.timeout_s, 1.0));
     return 1;
   }
   std::printf("sent %s (trip count %u); the driver's state: %s\n", o.kind.c_str(), req.trip_count(),

@@ -144,6 +144,10 @@ TEST(StopPathTest, NoPathOrAStaleOneHoldsTheSteering) {
   // Re-armed: it says nothing until the next stop.
   f.end_stop();
   EXPECT_FALSE(f.steering());
+  // A stop that must hold the steering (one the planner asked for) does not follow even a fresh path.
+  f.begin_stop(2'000'000'000, false);
+  EXPECT_TRUE(f.stopping());
+  EXPECT_FALSE(f.steering());
 }
 
 TEST(StopPathTest, APathFromBeforeTheOdometryOrWithBadPointsIsRefused) {
