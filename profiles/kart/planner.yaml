@@ -40,7 +40,6 @@ planner:
     stop_margin_m: 0.5
     resume_margin_m: 1.0
     resume_clear_frames: 3       # 0.3 s of clear grids at 10 Hz before driving again
-    dead_end_memory_m: 4.0       # after a dead end, no restart through the walls then seen within 4 m (below the beams now)
     min_boundary_cost: 50          # no cell this costly anywhere: no track boundary in view, stop
     max_unknown_fraction: 0.5
     forward_region_half_width_m: 3.0

@@ -166,77 +166,6 @@ void Planner::fill_path(const CostGrid& grid) {
   out_.has_path = !path_.cells.empty();
 }
 
-void Planner::remember_dead_end(const CostGrid& grid) {
-  DeadEndMemory& m = dead_end_;
-  m.rows = grid.rows;
-  m.cols = grid.cols;
-  m.resolution_m = grid.resolution_m;
-  m.origin_x_m = grid.origin_x_m;
-  m.origin_y_m = grid.origin_y_m;
-  const std::size_t n = static_cast<std::size_t>(grid.rows) * grid.cols;
-  std::vector<std::uint8_t>& raw = m.raw;
-  raw.assign(n, 0);
-  for (std::size_t i = 0; i < n && i < grid.cost.size(); ++i)
-    raw[i] = grid.cost[i] >= params_.safety.blocked_cost_threshold ? 1 : 0;
-  // Widened by the kart's half width (a box, rows then columns), so that a path point on a free cell next to a
-  // wall counts as touching it.
-  const int k = std::max(1, static_cast<int>(std::ceil(0.5 * vehicle_.width_m / grid.resolution_m)));
-  std::vector<std::uint8_t>& tmp = m.tmp;
-  tmp.assign(n, 0);
-  for (int r = 0; r < grid.rows; ++r)
-    for (int c = 0; c < grid.cols; ++c) {
-      if (!raw[static_cast<std::size_t>(r) * grid.cols + c]) continue;
-      for (int rr = std::max(0, r - k); rr <= std::min(grid.rows - 1, r + k); ++rr)
-        tmp[static_cast<std::size_t>(rr) * grid.cols + c] = 1;
-    }
-  m.blocked.assign(n, 0);
-  for (int r = 0; r < grid.rows; ++r)
-    for (int c = 0; c < grid.cols; ++c) {
-      if (!tmp[static_cast<std::size_t>(r) * grid.cols + c]) continue;
-      for (int cc = std::max(0, c - k); cc <= std::min(grid.cols - 1, c + k); ++cc)
-        m.blocked[static_cast<std::size_t>(r) * grid.cols + cc] = 1;
-    }
-  m.tx_m = m.ty_m = m.yaw_rad = 0.0;
-  m.stamp_ns = grid.stamp_ns;
-  m.driven_m = 0.0;
-  m.active = true;
-}
-
-void Planner::track_dead_end(const CostGrid& grid, const VehicleStateInput& state) {
-  DeadEndMemory& m = dead_end_;
-  if (!m.active) return;
-  const double dt = std::clamp(static_cast<double>(grid.stamp_ns - m.stamp_ns) / kNsPerS, 0.0, 1.0);
-  m.stamp_ns = std::max(m.stamp_ns, grid.stamp_ns);
-  const double ds = std::max(0.0, state.speed_mps) * dt;
-  if (ds <= 0.0) return;
-  const double dyaw = ds * std::tan(state.steering_rad) / vehicle_.wheelbase_m;
-  // The new base is the old one moved by ds along the mean heading and turned by dyaw.
-  const double mx = ds * std::cos(0.5 * dyaw), my = ds * std::sin(0.5 * dyaw);
-  const double c = std::cos(-dyaw), s = std::sin(-dyaw);
-  const double x = m.tx_m - mx, y = m.ty_m - my;
-  m.tx_m = c * x - s * y;
-  m.ty_m = s * x + c * y;
-  m.yaw_rad -= dyaw;
-  m.driven_m += ds;
-  if (m.driven_m > 30.0) m.active = false;
-}
-
-bool Planner::path_hits_dead_end(double arc_m) const {
-  const DeadEndMemory& m = dead_end_;
-  if (!m.active) return false;
-  const double c = std::cos(m.yaw_rad), s = std::sin(m.yaw_rad);
-  for (std::size_t i = 0; i < out_.path_base.size() && out_.path_arc_m[i] <= arc_m; ++i) {
-    // Current base -> the snapshot's base: the inverse of p_cur = R(yaw) p_snap + t.
-    const double dx = out_.path_base[i].x_m - m.tx_m, dy = out_.path_base[i].y_m - m.ty_m;
-    const double x = c * dx + s * dy, y = -s * dx + c * dy;
-    const int r = static_cast<int>(std::floor((x - m.origin_x_m) / m.resolution_m));
-    const int col = static_cast<int>(std::floor((m.origin_y_m - y) / m.resolution_m));
-    if (r >= 0 && r < m.rows && col >= 0 && col < m.cols && m.blocked[static_cast<std::size_t>(r) * m.cols + col])
-      return true;
-  }
-  return false;
-}
-
 const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& state, std::int64_t now_ns) {
   PlanDiagnostics& d = out_.diag;
   ++d.frames;
@@ -272,7 +201,6 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
     return out_;
   }
   const double v_meas = std::max(0.0, state.speed_mps);
-  track_dead_end(grid, state);
 
   Cell start = params_.start_cell == StartCell::grid_centre ? Cell{grid.rows / 2, grid.cols / 2}
                                                             : Cell{grid.row_of(0.0), grid.col_of(0.0)};
@@ -338,13 +266,8 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   }
   const bool blocked = d.blocked_index >= 0;
   const bool dead_end = blocked && d.blocked_arc_m <= d.stopping_distance_m;
-  // After a dead-end stop the kart drives again only on a path that does not run through the walls it saw then,
-  // where it can no longer see them (see SafetyParams::dead_end_memory_m).
-  const double free_m = blocked ? d.blocked_arc_m : (out_.path_arc_m.empty() ? 0.0 : out_.path_arc_m.back());
-  const bool after_dead_end = stopped_ && last_stop_ == StopReason::dead_end;
   const bool clear = quality_stop == StopReason::none &&
-                     (!blocked || d.blocked_arc_m > d.stopping_distance_m + params_.safety.resume_margin_m) &&
-                     !(after_dead_end && path_hits_dead_end(params_.safety.dead_end_memory_m));
+                     (!blocked || d.blocked_arc_m > d.stopping_distance_m + params_.safety.resume_margin_m);
 
   // Steering: pure pursuit on the path up to the first blocked cell (never towards a goal beyond a wall).
   double steering = last_steering_rad_;
@@ -374,7 +297,6 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
     KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "stop: %s", out_.stop_detail.data());
     clear_frames_ = 0;
     d.clear_frames = 0;
-    remember_dead_end(grid);
     stop_output(StopReason::dead_end, v_meas);
     return out_;
   }
@@ -387,10 +309,8 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
         set_detail("clear frame %d of %d after '%s'", clear_frames_, params_.safety.resume_clear_frames,
                    to_string(last_stop_));
       } else {
-        set_detail("not clear yet after '%s': free %.2f m ahead (%s), needs more than %.2f m%s",
-                   to_string(last_stop_), free_m, blocked ? "blocked" : "to the path's end",
-                   d.stopping_distance_m + params_.safety.resume_margin_m,
-                   after_dead_end ? ", and no remembered wall on the path" : "");
+        set_detail("not clear yet after '%s': blocked %.2f m ahead, needs more than %.2f m", to_string(last_stop_),
+                   d.blocked_arc_m, d.stopping_distance_m + params_.safety.resume_margin_m);
       }
       stop_output(waiting, v_meas);
       return out_;

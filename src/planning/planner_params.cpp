@@ -16,8 +16,6 @@ void SafetyParams::validate() const {
                        "resume_margin_m", "must be in [0, 10] m");
   config::require_that(resume_clear_frames >= 1 && resume_clear_frames <= 100, w, "resume_clear_frames",
                        "must be in [1, 100] frames");
-  config::require_that(std::isfinite(dead_end_memory_m) && dead_end_memory_m >= 0.0 && dead_end_memory_m <= 20.0, w,
-                       "dead_end_memory_m", "must be in [0, 20] m");
   config::require_that(min_boundary_cost >= 0 && min_boundary_cost <= 100, w, "min_boundary_cost", "must be in [0, 100]");
   config::require_that(std::isfinite(max_unknown_fraction) && max_unknown_fraction >= 0.0 &&
                            max_unknown_fraction <= 1.0,
@@ -69,7 +67,6 @@ PlannerParams load_planner(config::Reader& r, const VehicleParams& vehicle) {
     c.get("stop_margin_m", p.safety.stop_margin_m);
     c.get("resume_margin_m", p.safety.resume_margin_m);
     c.get("resume_clear_frames", p.safety.resume_clear_frames);
-    c.get("dead_end_memory_m", p.safety.dead_end_memory_m);
     c.get("max_unknown_fraction", p.safety.max_unknown_fraction);
     c.get("min_boundary_cost", p.safety.min_boundary_cost);
     c.get("forward_region_half_width_m", p.safety.forward_region_half_width_m);

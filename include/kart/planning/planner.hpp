@@ -116,14 +116,6 @@ class Planner {
   const VehicleParams& vehicle() const { return vehicle_; }
 
  private:
-  /// The walls seen at a dead-end stop, kept while the kart stands in front of them: close to a wall its nearest
-  /// cones drop below the LiDAR's lowest beam, and the grid alone would then show a way through.
-  void remember_dead_end(const CostGrid& grid);
-  /// Moves the remembered walls by the kart's motion since the last frame (speed and steering over the time
-  /// between the grids' stamps); forgets them 30 m on.
-  void track_dead_end(const CostGrid& grid, const VehicleStateInput& state);
-  /// Whether the path, up to `arc_m`, passes through a remembered wall.
-  bool path_hits_dead_end(double arc_m) const;
   bool validate_input(const CostGrid& grid, const VehicleStateInput& state, std::int64_t now_ns);
   void stop_output(StopReason reason, double measured_speed_mps);
   void set_detail(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
@@ -137,16 +129,6 @@ class Planner {
   std::vector<int> path_costs_;
   PlanOutput out_;
   bool stopped_ = true;
-  struct DeadEndMemory {
-    bool active = false;
-    std::vector<std::uint8_t> blocked;  ///< the grid's blocked cells, widened by the kart's half width
-    std::vector<std::uint8_t> raw, tmp;  ///< working buffers (reused: no allocation once sized)
-    int rows = 0, cols = 0;
-    double resolution_m = 0.1, origin_x_m = 0.0, origin_y_m = 0.0;
-    double tx_m = 0.0, ty_m = 0.0, yaw_rad = 0.0;  ///< the snapshot's base in the current base
-    std::int64_t stamp_ns = 0;                     ///< of the last grid it was moved to
-    double driven_m = 0.0;
-  } dead_end_;
   StopReason last_stop_ = StopReason::startup;
   int clear_frames_ = 0;
   double last_steering_rad_ = 0.0;

@@ -28,12 +28,6 @@ struct SafetyParams {
   double resume_margin_m = 1.0;
   /// frames. Consecutive clear frames before driving again after a stop: 3 frames = 0.3 s at 10 Hz.
   int resume_clear_frames = 3;
-  /// m. After a dead-end stop, the walls the grid showed then are remembered (moved with the kart's motion) and a
-  /// frame counts as clear only when the first `dead_end_memory_m` of the path keep the kart's half width from
-  /// them: a kart standing close to a wall of cones loses the nearest cones below its LiDAR's lowest beam, and a
-  /// path through the gap they leave must not restart it. Farther out the live grid sees for itself, so a false
-  /// alarm (or an obstacle that moved away) still lets the kart go on. 0: off.
-  double dead_end_memory_m = 4.0;
 
   /// Largest fraction of unknown (or out-of-range) cells in the forward region before the grid is not trusted.
   double max_unknown_fraction = 0.5;

@@ -197,10 +197,7 @@ TEST_F(PlannerTest, EmptyOrDegradedOrUnknownGridStopsWithinOneFrame) {
 }
 
 TEST_F(PlannerTest, DrivesAgainOnlyAfterTheConfiguredClearFrames) {
-  // The wall here vanishes from one grid to the next; the dead-end memory (tested below) would keep it.
-  PlannerParams no_memory = params;
-  no_memory.safety.dead_end_memory_m = 0.0;
-  Planner p(no_memory, vehicle);
+  Planner p(params, vehicle);
   ASSERT_GT(warm_up(p, 6.85), 0);
   CostGrid wall = with_wall_at(4.0);
   ASSERT_EQ(frame(p, wall, 6.85).stop_reason, StopReason::dead_end);
@@ -219,35 +216,8 @@ TEST_F(PlannerTest, DrivesAgainOnlyAfterTheConfiguredClearFrames) {
   EXPECT_GT(go.speed_mps, 2.0);
 }
 
-TEST_F(PlannerTest, AfterADeadEndItDoesNotDriveThroughAWallItCanNoLongerSee) {
-  // Standing 1.5 m from a wall, then grids without it (its cones below the LiDAR's lowest beam): the remembered
-  // wall keeps the kart stopped; without the memory it would drive on into it after the clear frames.
-  for (const bool memory : {true, false}) {
-    PlannerParams q = params;
-    if (!memory) q.safety.dead_end_memory_m = 0.0;
-    Planner p(q, vehicle);
-    ASSERT_GT(warm_up(p, 0.0), 0);
-    CostGrid touching = with_wall_at(1.5);
-    ASSERT_EQ(frame(p, touching, 0.0).stop_reason, StopReason::dead_end);
-    bool drove = false;
-    for (int i = 0; i < 10; ++i) drove = drove || !frame(p, straight, 0.0).stop;
-    EXPECT_EQ(drove, !memory) << (memory ? "drove through the remembered wall" : "never drove without the memory");
-  }
-  // A wall beyond the remembered stretch is the live grid's to judge: once it is gone, the kart drives on.
-  Planner p(params, vehicle);
-  ASSERT_GT(warm_up(p, 6.85), 0);
-  CostGrid far_wall = with_wall_at(9.0);  // within the stopping distance at 6.85 m/s (10.8 m)
-  ASSERT_EQ(frame(p, far_wall, 6.85).stop_reason, StopReason::dead_end);
-  bool drove = false;
-  for (int i = 0; i < 10; ++i) drove = drove || !frame(p, straight, 0.0).stop;
-  EXPECT_TRUE(drove);
-}
-
 TEST_F(PlannerTest, StaysStoppedInFrontOfAWallWithinTheResumeMargin) {
-  // Walls that move between grids: the dead-end memory is off (it would keep the first one).
-  PlannerParams no_memory = params;
-  no_memory.safety.dead_end_memory_m = 0.0;
-  Planner p(no_memory, vehicle);
+  Planner p(params, vehicle);
   ASSERT_GT(warm_up(p, 0.0), 0);
   // Standing still: stopping distance 1.5 + 0.5 = 2 m. A wall at 2.4 m does not stop a kart that drives
   // (it creeps up to it) but does not count as clear either (needs more than 2 + 1 m).
