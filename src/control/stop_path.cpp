@@ -40,6 +40,11 @@ StopPathParams load_stop_path_params(config::Reader& r) {
 StopPathFollower::StopPathFollower(const VehicleParams& vehicle, const StopPathParams& params)
     : vehicle_(vehicle), params_(params) {
   params_.validate();
+  // The planner's speed-scheduled pursuit, with the stop's own lookahead.
+  pursuit_.mode = LookaheadMode::speed_scheduled;
+  pursuit_.lookahead_gain_s = params_.lookahead_gain_s;
+  pursuit_.min_lookahead_m = params_.min_lookahead_m;
+  pursuit_.max_lookahead_m = params_.max_lookahead_m;
 }
 
 void StopPathFollower::on_odometry(double speed_mps, double steering_rad, std::int64_t now_ns) {
@@ -141,13 +146,10 @@ std::optional<double> StopPathFollower::steering() const {
   for (std::size_t i = nearest; i < base.size(); ++i)
     if (base[i].x_m > 0.0) ahead.push_back(base[i]);
   if (ahead.empty() || (ahead.size() == 1 && ahead.back().x_m < kEndReachedM)) return std::nullopt;
-  const double lookahead = std::clamp(params_.lookahead_gain_s * std::abs(speed_mps_), params_.min_lookahead_m,
-                                      params_.max_lookahead_m);
-  const int k = select_pursuit_point(ahead, lookahead);
-  const PathPoint& target = ahead[static_cast<std::size_t>(k)];
-  if (std::hypot(target.x_m, target.y_m) < kEndReachedM) return std::nullopt;
-  return steering_from_curvature(pure_pursuit_curvature(target.x_m, target.y_m), vehicle_.wheelbase_m,
-                                 vehicle_.max_steering_rad);
+  const PursuitCommand pc =
+      pure_pursuit(ahead, speed_mps_, pursuit_, vehicle_.wheelbase_m, vehicle_.max_steering_rad);
+  if (pc.lookahead_m < kEndReachedM) return std::nullopt;
+  return pc.steering_rad;
 }
 
 }  // namespace kart::control

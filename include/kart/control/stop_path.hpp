@@ -16,6 +16,7 @@
 #include "kart/common/config.hpp"
 #include "kart/common/vehicle.hpp"
 #include "kart/control/path.hpp"
+#include "kart/control/pure_pursuit.hpp"
 
 namespace kart::control {
 
@@ -71,6 +72,7 @@ class StopPathFollower {
 
   VehicleParams vehicle_;
   StopPathParams params_;
+  PurePursuitParams pursuit_;
   OdomPose pose_;
   bool have_pose_ = false;
   double speed_mps_ = 0.0;

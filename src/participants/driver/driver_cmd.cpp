@@ -348,8 +348,8 @@ class KartSide {
                         : follow               ? "no fresh planned path, steering held"
                                                : "the planner asked for the stop, steering held");
       }
-      if (const auto steer = stop_path_.steering())
-        sp.steering_rad = std::clamp(*steer, -vehicle_.max_steering_rad, vehicle_.max_steering_rad);
+      // (Within the vehicle's steering range: the follower clamps as pure pursuit does.)
+      if (const auto steer = stop_path_.steering()) sp.steering_rad = *steer;
     }
     // The frame names the newest command received, also while braking, so a peer can trace and pace on it.
     if (have_seq_) sp.source_seq = static_cast<std::uint8_t>(last_seq_ & 0xFF);
