@@ -86,7 +86,12 @@ void RevolutionBuilder::anchor_utc(const PositionPacket& position) {
     hour_index = hours_ + (d < -kHalfHourUs ? 1 : d > kHalfHourUs ? -1 : 0);
   }
   const std::int64_t new_base = top_ns - hour_index * kHourNs;
-  origin_ns_ += new_base - hour_base_ns_;  // keeps the revolution in progress consistent
+  // Everything already on the sensor timeline moves with it: the revolution in progress and the last packet's
+  // start and end, which stamp that revolution if a jump ends it.
+  const std::int64_t shift_ns = new_base - hour_base_ns_;
+  origin_ns_ += shift_ns;
+  call_start_sensor_ns_ += shift_ns;
+  call_end_sensor_ns_ += shift_ns;
   hour_base_ns_ = new_base;
   rev_stats_.utc_anchored = true;
   KART_LOG_INFO("lidar", "sensor clock anchored to UTC by a GPS RMC fix (PPS status %d)", position.pps_status);

@@ -182,6 +182,33 @@ TEST(RevolutionBuilderTest, GpsRmcAnchorsTheSensorClockToUtc) {
   EXPECT_GE(clouds, 1);
 }
 
+// Found by the decoder fuzzer: a GPS fix that anchors the clock in the middle of a revolution, then a clock jump that
+// ends it. The revolution was stamped with its last packet's end on the old clock while its points counted from the
+// new one, so every point time came out hours after the stamp.
+TEST(RevolutionBuilderTest, AnchoringMidRevolutionKeepsPointTimesBeforeTheStamp) {
+  LidarParams p;
+  p.publish_partial_revolutions = true;
+  RevolutionBuilder builder(p);
+  SyntheticHead head;
+  head.t0_us = (12 * 60 + 30) * 1e6;
+  const std::string rmc = "$GPRMC,101230.00,A,4807.038,N,01131.000,E,0.0,0.0,110624,,,A*5D";
+  PointCloud out;
+  int k = 0;
+  for (; k < 20; ++k) builder.add_packet(head.packet(k), k, out);
+  const auto pos = vlp16::encode_position(static_cast<std::uint32_t>(head.t0_us + k * vlp16::kPacketPeriodUs), 2,
+                                          {rmc.data(), rmc.size()});
+  EXPECT_FALSE(builder.add_packet(pos, k, out));
+  ASSERT_TRUE(builder.revolution_stats().utc_anchored);
+  SyntheticHead later = head;
+  later.t0_us += 2e6;  // then the sensor clock jumps: the revolution in progress goes out as partial
+  ASSERT_TRUE(builder.add_packet(later.packet(k), k, out));
+  ASSERT_FALSE(out.points.empty());
+  for (const auto& pt : out.points) {
+    ASSERT_LE(pt.time, 0.f);
+    ASSERT_GT(pt.time, -0.102f);
+  }
+}
+
 TEST(RevolutionBuilderTest, ReorderedPacketsAreDroppedAndJumpsRestart) {
   LidarParams p;
   p.publish_partial_revolutions = true;
