@@ -80,6 +80,13 @@ void PerceptionParams::validate() const {
   require_that(blur.link_width_fraction > 0.0 && blur.link_width_fraction < 1.0, w, "blur.link_width_fraction",
                "must be in (0, 1): a link must never reach across the track");
   require_that(blur.link_max_m > 0.0 && blur.link_max_m <= 10.0, w, "blur.link_max_m", "must be in (0, 10] m");
+  require_that(memory.lowest_beam_deg < 0.0 && memory.lowest_beam_deg > -60.0, w, "memory.lowest_beam_deg",
+               "must be in (-60, 0) degrees");
+  require_that(memory.min_obstacle_height_m > ground.distance_threshold_m && memory.min_obstacle_height_m <= 2.0, w,
+               "memory.min_obstacle_height_m", "must be above ground.distance_threshold_m and at most 2 m");
+  require_that(memory.margin_m >= 0.0 && memory.margin_m <= 2.0, w, "memory.margin_m", "must be in [0, 2] m");
+  require_that(memory.max_gap_revolutions >= 1 && memory.max_gap_revolutions <= 100, w,
+               "memory.max_gap_revolutions", "must be in [1, 100]");
   require_that(blur.link_cost > 0.0 && blur.link_cost <= 200.0, w, "blur.link_cost", "must be in (0, 200]");
 }
 
@@ -120,6 +127,15 @@ PerceptionParams load_perception(config::Reader& r) {
     c.get("width_m", p.grid.width_m);
     c.get("resolution_m", p.grid.resolution_m);
     c.get("max_obstacle_height_m", p.grid.max_obstacle_height_m);
+    c.finish();
+  }
+  if (r.has("memory")) {
+    config::Reader c = r.child("memory");
+    c.get("enabled", p.memory.enabled);
+    c.get("lowest_beam_deg", p.memory.lowest_beam_deg);
+    c.get("min_obstacle_height_m", p.memory.min_obstacle_height_m);
+    c.get("margin_m", p.memory.margin_m);
+    c.get("max_gap_revolutions", p.memory.max_gap_revolutions);
     c.finish();
   }
   {
@@ -197,7 +213,10 @@ std::string describe(const PerceptionParams& p) {
     << ", max_downsample: " << p.blur.max_downsample << ", valley_cost: " << p.blur.valley_cost
     << ", valley_gain: " << p.blur.valley_gain << ", link_cones: " << (p.blur.link_cones ? "true" : "false")
     << ", link_spacing_gain: " << p.blur.link_spacing_gain << ", link_width_fraction: " << p.blur.link_width_fraction
-    << ", link_max_m: " << p.blur.link_max_m << ", link_cost: " << p.blur.link_cost << "}\n";
+    << ", link_max_m: " << p.blur.link_max_m << ", link_cost: " << p.blur.link_cost << "}\n"
+    << "  memory: {enabled: " << (p.memory.enabled ? "true" : "false")
+    << ", lowest_beam_deg: " << p.memory.lowest_beam_deg << ", min_obstacle_height_m: " << p.memory.min_obstacle_height_m
+    << ", margin_m: " << p.memory.margin_m << ", max_gap_revolutions: " << p.memory.max_gap_revolutions << "}\n";
   return o.str();
 }
 

@@ -14,6 +14,8 @@ namespace {
 constexpr const char* kLog = "perception";
 // Frames a previous plane stays usable as the fallback when the ground is not found (1 s at 10 Hz).
 constexpr int kPlaneFallbackFrames = 10;
+// Seconds per revolution until a cloud's point times measure it: a VLP-16 at its default 600 rpm.
+constexpr double kDefaultScanPeriodS = 0.1;
 
 enum class Cls : std::uint8_t { ground, obstacle, below, above };
 }  // namespace
@@ -41,6 +43,14 @@ struct Pipeline::Impl {
   int frames_since_plane = kPlaneFallbackFrames + 1;
   std::uint64_t bad_frames = 0;
 
+  // Blind-zone memory (MemoryParams): obstacle positions in the base frame of the last processed cloud.
+  std::vector<Eigen::Vector2f> remembered, carried, next;
+  bool memory_valid = false;
+  std::uint32_t last_seq = 0;
+  Odometry last_odometry;
+  double scan_period_s = kDefaultScanPeriodS;
+  double memory_radius_m = 0.0;
+
   Impl(const PerceptionParams& p, const Eigen::Isometry3d& T)
       : params(p),
         R_base_lidar(T.linear().cast<float>()),
@@ -54,6 +64,81 @@ struct Pipeline::Impl {
         blur(p.blur, rows, cols, p.grid.resolution_m, rows / 2, cols / 2),
         occupancy(static_cast<std::size_t>(rows) * cols, 0) {
     non_ground.frame_id = "base";
+  }
+
+  // The zone under every beam for an obstacle of the configured height, from the LiDAR's height above the ground.
+  double blind_radius(double lidar_height_m) const {
+    const double h = lidar_height_m - params.memory.min_obstacle_height_m;
+    if (!(h > 0.0)) return 0.0;
+    return h / std::tan(-params.memory.lowest_beam_deg * 3.14159265358979323846 / 180.0) + params.memory.margin_m;
+  }
+
+  // Moves the memory into this cloud's base frame: the kart's odometry, averaged over the two clouds, integrated over
+  // the revolutions between them on the sensor's clock. Without odometry, or across a gap, it starts afresh.
+  void carry(const Odometry& odo, std::uint32_t seq, FrameStats& stats) {
+    carried.clear();
+    const std::uint32_t gap = seq - last_seq;  // wraps like the sequence numbers
+    const bool usable = params.memory.enabled && odo.known && last_odometry.known && memory_valid && gap >= 1 &&
+                        gap <= static_cast<std::uint32_t>(params.memory.max_gap_revolutions) &&
+                        std::isfinite(odo.speed_mps) && std::isfinite(odo.yaw_rate_radps);
+    if (usable) {
+      const double dt = gap * scan_period_s;
+      const double ds = 0.5 * (odo.speed_mps + last_odometry.speed_mps) * dt;
+      const double dyaw = 0.5 * (odo.yaw_rate_radps + last_odometry.yaw_rate_radps) * dt;
+      // The new base: moved by ds along the mean heading, turned by dyaw. A point p of the old base is at
+      // R(-dyaw) (p - d) in the new one.
+      const float dx = static_cast<float>(ds * std::cos(0.5 * dyaw)), dy = static_cast<float>(ds * std::sin(0.5 * dyaw));
+      const float c = static_cast<float>(std::cos(dyaw)), s = static_cast<float>(std::sin(dyaw));
+      for (const Eigen::Vector2f& q : remembered) {
+        const float x = q.x() - dx, y = q.y() - dy;
+        carried.emplace_back(c * x + s * y, -s * x + c * y);
+      }
+    } else if (!remembered.empty()) {
+      stats.memory_reset = true;
+    }
+    memory_valid = params.memory.enabled && odo.known;
+    last_seq = seq;
+    last_odometry = odo;
+  }
+
+  // Carried obstacles stay even where they land on the kart's own outline: that happens when the odometry
+  // overstates the motion (braking, the speed lags), and an obstacle a little too close is the safe error.
+  bool in_zone(const Eigen::Vector2f& q, double radius_m) const {
+    const float ex = q.x() - t_base_lidar.x(), ey = q.y() - t_base_lidar.y();
+    return ex * ex + ey * ey <= radius_m * radius_m;
+  }
+
+  // Adds the carried obstacles the scan cannot see to the occupancy, and keeps every occupied cell of the zone.
+  void merge(double lidar_height_m, FrameStats& stats) {
+    next.clear();
+    if (!params.memory.enabled) {
+      remembered.clear();
+      return;
+    }
+    memory_radius_m = blind_radius(lidar_height_m);
+    stats.memory_radius_m = memory_radius_m;
+    const double res = params.grid.resolution_m;
+    for (const std::uint32_t cell : occupied) {
+      const int row = static_cast<int>(cell / static_cast<std::uint32_t>(cols));
+      const int col = static_cast<int>(cell % static_cast<std::uint32_t>(cols));
+      const Eigen::Vector2f q(static_cast<float>(origin_x_m + (row + 0.5) * res),
+                              static_cast<float>(origin_y_m - (col + 0.5) * res));
+      if (in_zone(q, memory_radius_m)) next.push_back(q);
+    }
+    const double inv_res = 1.0 / res;
+    for (const Eigen::Vector2f& q : carried) {
+      if (!in_zone(q, memory_radius_m)) continue;  // out of the zone: the scan alone decides there
+      const int row = static_cast<int>(std::floor((q.x() - origin_x_m) * inv_res));
+      const int col = static_cast<int>(std::floor((origin_y_m - q.y()) * inv_res));
+      if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
+      const std::size_t cell = static_cast<std::size_t>(row) * cols + col;
+      if (occupancy[cell]) continue;  // seen now, or already carried there
+      occupancy[cell] = 1;
+      occupied.push_back(static_cast<std::uint32_t>(cell));
+      next.push_back(q);
+      ++stats.remembered_cells;
+    }
+    remembered.swap(next);
   }
 
   void fill_empty(CostGrid& grid, FrameStats& stats, const char* reason) {
@@ -77,6 +162,7 @@ Pipeline& Pipeline::operator=(Pipeline&&) noexcept = default;
 const PointCloud& Pipeline::non_ground_base() const { return impl_->non_ground; }
 const std::vector<PointLabel>& Pipeline::labels() const { return impl_->labels; }
 const std::vector<std::uint8_t>& Pipeline::occupancy() const { return impl_->occupancy; }
+const std::vector<Eigen::Vector2f>& Pipeline::remembered() const { return impl_->remembered; }
 const PerceptionParams& Pipeline::params() const { return impl_->params; }
 std::uint64_t Pipeline::bad_frames() const { return impl_->bad_frames; }
 
@@ -84,9 +170,15 @@ void Pipeline::reset() {
   impl_->fast_ground.reset();
   impl_->blur.reset();
   impl_->frames_since_plane = kPlaneFallbackFrames + 1;
+  impl_->remembered.clear();
+  impl_->memory_valid = false;
 }
 
 bool Pipeline::process(const PointCloud& cloud_lidar, CostGrid& grid, FrameStats& stats) {
+  return process(cloud_lidar, Odometry{}, grid, stats);
+}
+
+bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, CostGrid& grid, FrameStats& stats) {
   Impl& m = *impl_;
   const PerceptionParams& p = m.params;
   const std::int64_t t0 = clock::mono_ns();
@@ -105,7 +197,12 @@ bool Pipeline::process(const PointCloud& cloud_lidar, CostGrid& grid, FrameStats
   m.non_ground.seq = cloud_lidar.seq;
   m.non_ground.points.clear();
 
+  m.carry(odometry, cloud_lidar.seq, stats);
   auto finish_bad = [&](const char* reason) {
+    // The memory rides through a frame without a grid (in the zone of the last good one).
+    m.remembered.clear();
+    for (const Eigen::Vector2f& q : m.carried)
+      if (m.in_zone(q, m.memory_radius_m)) m.remembered.push_back(q);
     m.fill_empty(grid, stats, reason);
     ++m.bad_frames;
     stats.total_ns = clock::mono_ns() - t0;
@@ -138,11 +235,13 @@ bool Pipeline::process(const PointCloud& cloud_lidar, CostGrid& grid, FrameStats
   const float sx0 = static_cast<float>(p.roi.self_x_min_m), sx1 = static_cast<float>(p.roi.self_x_max_m);
   const float sy = static_cast<float>(p.roi.self_y_half_m);
   std::size_t n = 0, valid = 0;
+  float earliest_s = 0.f;
   for (std::size_t i = 0; i < n_in; i += stride) {
     const PointXYZIRT& q = cloud_lidar.points[i];
     if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z) || (q.x == 0.f && q.y == 0.f && q.z == 0.f))
       continue;
     ++valid;
+    if (q.time < earliest_s) earliest_s = q.time;
     const Eigen::Vector3f pb = m.R_base_lidar * Eigen::Vector3f(q.x, q.y, q.z) + m.t_base_lidar;
     const bool on_kart = pb.x() >= sx0 && pb.x() <= sx1 && std::abs(pb.y()) <= sy && pb.z() <= z_max;
     const bool outside = crop && (std::abs(pb.x() - lx) > half_len || std::abs(pb.y() - ly) > half_wid ||
@@ -157,6 +256,8 @@ bool Pipeline::process(const PointCloud& cloud_lidar, CostGrid& grid, FrameStats
   }
   stats.valid_points = valid;
   stats.cropped_points = n;
+  // The span of a whole revolution's point times is the sensor's period (on its own clock, so also in lockstep).
+  if (-earliest_s > 0.02f && -earliest_s < 0.5f) m.scan_period_s = -earliest_s;
   const std::int64_t t1 = clock::mono_ns();
   stats.crop_ns = t1 - t0;
   if (valid == 0) return finish_bad("no valid points (all non-finite or zero)");
@@ -240,6 +341,7 @@ bool Pipeline::process(const PointCloud& cloud_lidar, CostGrid& grid, FrameStats
     out.z = q.z();
     m.non_ground.points.push_back(out);
   }
+  m.merge(stats.lidar_height_m, stats);
   const std::int64_t t3 = clock::mono_ns();
   stats.flatten_ns = t3 - t2;
 

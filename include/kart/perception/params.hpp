@@ -132,6 +132,24 @@ struct BlurParams {
   double link_cost = 100.0;
 };
 
+/// Short-term memory of obstacles in the LiDAR's blind zone. A VLP-16's lowest laser looks 15 degrees down, so an
+/// obstacle of height h closer than (LiDAR height - h) / tan(15 deg) is under every beam: a cone 1.7 m from a LiDAR
+/// 0.75 m up vanishes from the grid, and a kart standing before a wall of cones would see a way through it. Occupied
+/// cells are carried from frame to frame with the kart's odometry while they lie inside that zone, and only there:
+/// outside it the live scan alone decides, so the memory can never keep what the sensor sees to be gone. Frames
+/// without odometry (or after a gap) start the memory afresh.
+struct MemoryParams {
+  bool enabled = true;
+  /// Elevation of the lowest laser, degrees (negative: below the horizon). VLP-16: -15.
+  double lowest_beam_deg = -15.0;
+  /// Height of the smallest obstacle the zone is computed for, m: the top of a kart cone (0.3 m).
+  double min_obstacle_height_m = 0.3;
+  /// Added to the computed radius, m: cells near its edge get few hits.
+  double margin_m = 0.3;
+  /// Longest gap between two processed clouds, in revolutions, across which the memory is carried.
+  int max_gap_revolutions = 5;
+};
+
 struct PerceptionParams {
   Mode mode = Mode::fast;
   /// Larger clouds are decimated evenly to this many points (bounded time and memory); the grid is marked
@@ -143,6 +161,7 @@ struct PerceptionParams {
   GroundParams ground;
   GridParams grid;
   BlurParams blur;
+  MemoryParams memory;
 
   int rows() const;
   int cols() const;

@@ -50,8 +50,22 @@ struct FrameStats {
   double cone_spacing_m = 0.0;
   int cone_links = 0;               ///< neighbouring cones joined into walls before the blur (fast mode)
   bool blur_measured = false;       ///< the estimates were updated from this frame
+  double memory_radius_m = 0.0;     ///< the blind zone's radius round the LiDAR this frame (0: memory off)
+  std::size_t remembered_cells = 0; ///< occupied cells carried from earlier frames (in the blind zone, not seen now)
+  bool memory_reset = false;        ///< the memory started afresh (no odometry, a gap, a reset)
   GridQuality quality = GridQuality::empty;
   const char* reason = "";
+};
+
+/// The kart's motion as its odometry reports it at the time of a cloud (for the blind-zone memory, see
+/// MemoryParams). The pipeline integrates it over the time between clouds, which it measures on the sensor's own
+/// clock (the span of the points' times per revolution, times the revolutions between the clouds' sequence
+/// numbers), so that it holds in lockstep simulation as on the kart. `known = false`: no odometry (the memory is
+/// dropped).
+struct Odometry {
+  bool known = false;
+  double speed_mps = 0.0;      ///< along the base's x axis
+  double yaw_rate_radps = 0.0; ///< positive turning left
 };
 
 class Pipeline {
@@ -70,6 +84,8 @@ class Pipeline {
   /// empty (all cells -1), `stats.reason` says why, and the event is counted and logged at a limited rate.
   /// After the first frames it allocates only when a cloud is larger than any seen before.
   bool process(const PointCloud& cloud_lidar, CostGrid& grid_out, FrameStats& stats);
+  /// The same, with the kart's odometry: obstacles that move into the blind zone round the LiDAR stay in the grid.
+  bool process(const PointCloud& cloud_lidar, const Odometry& odometry, CostGrid& grid_out, FrameStats& stats);
 
   /// The obstacle points of the last frame, in base (frame_id "base"), with their intensity, ring and time.
   const PointCloud& non_ground_base() const;
@@ -77,7 +93,9 @@ class Pipeline {
   const std::vector<PointLabel>& labels() const;
   /// The last frame's occupancy before the blur, 0/1 per cell, same layout as the cost grid.
   const std::vector<std::uint8_t>& occupancy() const;
-  /// Forgets the previous plane and the blur estimates (e.g. after a gap in the data).
+  /// Obstacle positions (base frame, m) the blind-zone memory holds after the last frame.
+  const std::vector<Eigen::Vector2f>& remembered() const;
+  /// Forgets the previous plane, the blur estimates and the memory (e.g. after a gap in the data).
   void reset();
 
   const PerceptionParams& params() const;

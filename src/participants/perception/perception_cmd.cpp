@@ -1,8 +1,10 @@
 // `kart perception`: the perception participant. Reads rt/kart/lidar/points, runs the core pipeline (ground
 // removal, occupancy grid, cost blur) and writes rt/kart/perception/costmap, carrying the source cloud's stamp and
-// sequence. Only the newest cloud is processed: one that arrives while a frame is being processed replaces the
+// sequence. It reads rt/kart/vehicle/state for the kart's odometry, which carries the obstacles that pass under the
+// LiDAR's beams (the blind-zone memory, see MemoryParams). Only the newest cloud is processed: one that arrives while a frame is being processed replaces the
 // waiting one (a late frame is dropped, not queued), and a cloud older than --max-cloud-age-s is dropped.
 #include <atomic>
+#include <cmath>
 #include <condition_variable>
 #include <mutex>
 #include <thread>
@@ -20,6 +22,9 @@ namespace kart::perception_participant {
 namespace {
 using eprosima::fastrtps::rtps::SampleIdentity;
 constexpr const char* kLog = "perception";
+
+// The odometry is used while its newest state is at most this old (the driver sends it at 50 Hz).
+constexpr std::int64_t kMaxStateAgeNs = 500'000'000;
 
 struct Options {
   std::string vehicle;
@@ -60,6 +65,21 @@ int run(const Options& o) {
     nonground_writer = participant.make_writer<dds::CloudTraits>(dds::topic::kPointsNonGround,
                                                                  dds::type_name::kPointCloud2,
                                                                  dds::profile::kLargeWriter);
+  // The kart's speed and yaw rate from the driver's state (measured on CAN), for the blind-zone memory.
+  std::mutex state_mutex;
+  perception::Odometry odometry;
+  std::int64_t state_received_ns = 0;
+  auto state_reader = participant.make_reader<dds::StateTraits>(
+      dds::topic::kVehicleState, dds::type_name::kVehicleState, dds::profile::kStateReader,
+      [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
+        const double v = m.speed_mps(), delta = m.steering_angle_rad();
+        std::lock_guard<std::mutex> lock(state_mutex);
+        odometry.known = std::isfinite(v) && std::isfinite(delta);
+        odometry.speed_mps = v;
+        odometry.yaw_rate_radps = v * std::tan(delta) / vehicle.wheelbase_m;
+        state_received_ns = clock::mono_ns();
+      });
+
   Mailbox box;
   auto reader = participant.make_reader<dds::CloudTraits>(
       dds::topic::kPoints, dds::type_name::kPointCloud2, dds::profile::kLargeReader,
@@ -89,7 +109,7 @@ int run(const Options& o) {
   perception::FrameStats stats;
   kart_bounded::msg::OccupancyGrid grid_msg;
   kart_bounded::msg::PointCloud2 nonground_msg;
-  std::uint64_t frames = 0, bad_layout = 0, too_old = 0, degraded = 0;
+  std::uint64_t frames = 0, bad_layout = 0, too_old = 0, degraded = 0, remembered_total = 0, memory_resets = 0;
   std::int64_t last_report_ns = clock::mono_ns();
   while (!dds::Shutdown::requested()) {
     {
@@ -116,7 +136,15 @@ int run(const Options& o) {
       continue;
     }
     cloud.seq = static_cast<std::uint32_t>(id.sequence_number().to64long());
-    pipeline.process(cloud, grid, stats);
+    perception::Odometry odo;
+    {
+      std::lock_guard<std::mutex> lock(state_mutex);
+      odo = odometry;
+      if (clock::mono_ns() - state_received_ns > kMaxStateAgeNs) odo.known = false;
+    }
+    pipeline.process(cloud, odo, grid, stats);
+    remembered_total += stats.remembered_cells;
+    memory_resets += stats.memory_reset ? 1 : 0;
     grid.stamp_ns = cloud.stamp_ns;
     grid.seq = cloud.seq;
     if (grid.quality != GridQuality::ok) {
@@ -143,17 +171,21 @@ int run(const Options& o) {
       }
       KART_LOG_INFO(kLog,
                     "%llu frames, last %.2f ms (ground %.2f, blur %.2f), %zu points, sigma %.2f/%.2f m; dropped: "
-                    "%llu late, %llu old, %llu bad layout, %llu lost in DDS; %llu degraded",
+                    "%llu late, %llu old, %llu bad layout, %llu lost in DDS; %llu degraded; memory: %zu cells "
+                    "now within %.2f m, %llu carried in all, %llu restarts",
                     static_cast<unsigned long long>(frames), stats.total_ns * 1e-6, stats.ground_ns * 1e-6,
                     stats.blur_ns * 1e-6, stats.input_points, stats.sigma_along_m, stats.sigma_across_m,
                     static_cast<unsigned long long>(replaced), static_cast<unsigned long long>(too_old),
                     static_cast<unsigned long long>(bad_layout), static_cast<unsigned long long>(reader.samples_lost()),
-                    static_cast<unsigned long long>(degraded));
+                    static_cast<unsigned long long>(degraded), stats.remembered_cells, stats.memory_radius_m,
+                    static_cast<unsigned long long>(remembered_total),
+                    static_cast<unsigned long long>(memory_resets));
     }
   }
   KART_LOG_INFO(kLog, "stopping after %llu frames (%llu late frames dropped)", static_cast<unsigned long long>(frames),
                 static_cast<unsigned long long>(box.replaced));
   (void)reader;
+  (void)state_reader;
   return 0;
 }
 

@@ -373,6 +373,122 @@ TEST(ConeLinks, AWallAcrossTheRowsIsClosedAndTheTrackStaysOpen) {
   }
 }
 
+// --- blind-zone memory ---
+
+// A kart braking to a stop before a wall of Formula Student cones (0.325 m) 0.8 m apart across a 5 m corridor: the
+// wall's cells at the last frame, with and without the memory. `v0` m/s down to 0 at 5 m/s2, one cloud per 0.1 s,
+// then `standing` more frames at rest. Returns the cells of the wall's middle occupied at the end, and the least
+// cost along it.
+struct WallRun {
+  int wall_cells = 0;
+  int least_cost_on_wall = 100;
+  FrameStats last;
+  std::size_t remembered = 0;
+};
+WallRun approach_wall(bool memory, bool odometry_known, int standing) {
+  PerceptionParams params = defaults_from_profile();
+  params.memory.enabled = memory;
+  Pipeline pipe(params, kTBaseLidar);
+  CostGrid grid;
+  FrameStats stats;
+  const double stop_at_m = 2.0;  // the wall's distance from the base at rest: 1.4 m from the LiDAR
+  double v = 3.0, ahead = stop_at_m + v * v / (2 * 5.0);
+  std::uint32_t seq = 0;
+  for (int frame = 0; v > 0.0 || frame < standing + 100; ++frame) {
+    const double v_next = std::max(0.0, v - 0.5);
+    const double ds = v > 0.0 ? 0.5 * (v + v_next) * 0.1 : 0.0;
+    ahead -= ds;
+    v = v_next;
+    SceneSpec s;
+    s.seed = 100 + seq;
+    for (double x = -6.0; x <= ahead + 1e-9; x += 2.0) {
+      s.cones.push_back(synthetic::fs_cone(x, 2.5));
+      s.cones.push_back(synthetic::fs_cone(x, -2.5));
+    }
+    for (double y = -2.0; y <= 2.01; y += 0.8) s.cones.push_back(synthetic::fs_cone(ahead, y));
+    PointCloud cloud = synthetic::render(s).cloud_lidar;
+    cloud.seq = ++seq;
+    Odometry odo;
+    odo.known = odometry_known;
+    odo.speed_mps = v;
+    pipe.process(cloud, odo, grid, stats);
+    if (v <= 0.0 && --standing < 0) break;
+  }
+  WallRun r;
+  r.last = stats;
+  r.remembered = pipe.remembered().size();
+  const auto& occ = pipe.occupancy();
+  // The middle of the wall: its cones there are 1.5 m from the LiDAR, under every beam (those at +-1.2 m are seen).
+  for (double y = -0.8; y <= 0.8001; y += 0.1) {
+    for (double x = stop_at_m - 0.2; x <= stop_at_m + 0.2; x += 0.1)
+      r.wall_cells += occ[static_cast<std::size_t>(grid.row_of(x)) * grid.cols + grid.col_of(y)] != 0;
+    r.least_cost_on_wall = std::min(r.least_cost_on_wall, max_cost_near(grid, stop_at_m, y, 0.3));
+  }
+  return r;
+}
+
+TEST(BlindZoneMemory, AWallUnderTheBeamsStaysInTheGrid) {
+  // Without the memory the wall 1.4 m from the LiDAR is under every beam: gone from the grid (why the memory exists).
+  const WallRun off = approach_wall(false, true, 0);
+  EXPECT_EQ(off.wall_cells, 0);
+  EXPECT_LT(off.least_cost_on_wall, 80);
+  // With it, carried by the odometry, the wall is still closed, and stays so while the kart stands before it.
+  const WallRun on = approach_wall(true, true, 0);
+  EXPECT_GE(on.wall_cells, 4);
+  EXPECT_GE(on.least_cost_on_wall, 80);
+  EXPECT_GT(on.last.remembered_cells, 0u);
+  EXPECT_NEAR(on.last.memory_radius_m, (0.75 - 0.3) / std::tan(15.0 * kDeg) + 0.3, 0.05);
+  const WallRun stood = approach_wall(true, true, 30);
+  EXPECT_GE(stood.wall_cells, on.wall_cells);
+  EXPECT_GE(stood.least_cost_on_wall, 80);
+  // Without odometry nothing can be carried: the memory starts afresh every frame.
+  const WallRun blind = approach_wall(true, false, 0);
+  EXPECT_EQ(blind.wall_cells, 0);
+  EXPECT_EQ(blind.last.remembered_cells, 0u);
+}
+
+TEST(BlindZoneMemory, KeepsNothingOutsideTheZoneAndForgetsAfterAGap) {
+  PerceptionParams params = defaults_from_profile();
+  Pipeline pipe(params, kTBaseLidar);
+  CostGrid grid;
+  FrameStats stats;
+  Odometry creep;  // 5 m/s: 0.5 m per 0.1 s revolution
+  creep.known = true;
+  creep.speed_mps = 5.0;
+  // Two cones: one that will be under the beams (1.3 m from the LiDAR), one well in view (3.5 m).
+  SceneSpec with;
+  with.cones = {synthetic::fs_cone(0.6 + 1.8, 0.0), synthetic::fs_cone(0.6 + 3.5, 1.0)};
+  PointCloud cloud = synthetic::render(with).cloud_lidar;
+  cloud.seq = 1;
+  ASSERT_TRUE(pipe.process(cloud, creep, grid, stats)) << stats.reason;
+  const auto occupied_near = [&](double x, double y) {
+    int n = 0;
+    for (double dx = -0.2; dx <= 0.2001; dx += 0.1)
+      for (double dy = -0.2; dy <= 0.2001; dy += 0.1)
+        n += pipe.occupancy()[static_cast<std::size_t>(grid.row_of(x + dx)) * grid.cols + grid.col_of(y + dy)];
+    return n;
+  };
+  ASSERT_GT(occupied_near(0.6 + 1.8, 0.0), 0) << "the near cone is seen at 1.8 m";
+  ASSERT_GT(occupied_near(0.6 + 3.5, 1.0), 0);
+  // The kart creeps 0.5 m closer and both cones are taken away: the near one, now 1.3 m off and under the beams,
+  // is kept where the odometry puts it; the far one, in view, is gone as the scan says.
+  SceneSpec without;
+  cloud = synthetic::render(without).cloud_lidar;
+  cloud.seq = 2;
+  pipe.process(cloud, creep, grid, stats);
+  EXPECT_GT(occupied_near(0.6 + 1.3, 0.0), 0);
+  EXPECT_EQ(occupied_near(0.6 + 1.8, 0.0), 0) << "kept where it was, not where the kart's motion put it";
+  EXPECT_EQ(occupied_near(0.6 + 3.0, 1.0), 0) << "the memory kept a cone the scan sees gone";
+  EXPECT_GT(stats.remembered_cells, 0u);
+  // A gap of more than max_gap_revolutions clouds: nothing is carried across it.
+  cloud.seq = 2 + static_cast<std::uint32_t>(params.memory.max_gap_revolutions) + 1;
+  creep.speed_mps = 0.0;
+  pipe.process(cloud, creep, grid, stats);
+  EXPECT_TRUE(stats.memory_reset);
+  EXPECT_EQ(stats.remembered_cells, 0u);
+  EXPECT_EQ(occupied_near(0.6 + 1.3, 0.0), 0);
+}
+
 // --- bad input ---
 
 TEST(PerceptionBadInput, EmptyCloudGivesAnEmptyGrid) {
