@@ -64,6 +64,13 @@ struct Pipeline::Impl {
         blur(p.blur, rows, cols, p.grid.resolution_m, rows / 2, cols / 2),
         occupancy(static_cast<std::size_t>(rows) * cols, 0) {
     non_ground.frame_id = "base";
+    // The memory never holds more than one position per cell of its zone; the zone for a LiDAR up to 0.5 m higher
+    // than mounted (a plane fitted below the wheels) bounds it, so it does not allocate while running.
+    const double r = blind_radius(T.translation().z() + 0.5) + p.grid.resolution_m;
+    const auto cells = static_cast<std::size_t>(3.2 * r * r / (p.grid.resolution_m * p.grid.resolution_m)) + 16;
+    remembered.reserve(cells);
+    carried.reserve(cells);
+    next.reserve(cells);
   }
 
   // The zone under every beam for an obstacle of the configured height, from the LiDAR's height above the ground.

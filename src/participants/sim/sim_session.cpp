@@ -74,7 +74,11 @@ void Session::write_trace(const sim::KartState& s) {
 void Session::step_model_to(double t_s) {
   while (model_.time_s() + 1e-9 < t_s) {
     const double dt = std::min(p_.step_s, t_s - model_.time_s());
+    const double before_s = model_.time_s();
     model_.step(dt);
+    // The model runs whole substeps: a step shorter than what it carries over moves nothing (and would give the
+    // lap evaluation a sample whose time does not advance).
+    if (!(model_.time_s() > before_s)) continue;
     const auto& s = model_.state();
     if (armed_) eval_.add(s.time_s, s.pose_map, s.speed_mps, s.steering_rad);
     if (std::abs(s.speed_mps) > 0.5) moved_ = true;
