@@ -129,7 +129,7 @@ PerceptionParams load_perception(config::Reader& r) {
     c.get("max_obstacle_height_m", p.grid.max_obstacle_height_m);
     c.finish();
   }
-  if (r.has("memory")) {
+  {
     config::Reader c = r.child("memory");
     c.get("enabled", p.memory.enabled);
     c.get("lowest_beam_deg", p.memory.lowest_beam_deg);

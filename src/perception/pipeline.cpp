@@ -45,7 +45,6 @@ struct Pipeline::Impl {
 
   // Blind-zone memory (MemoryParams): obstacle positions in the base frame of the last processed cloud.
   std::vector<Eigen::Vector2f> remembered, carried, next;
-  bool memory_valid = false;
   std::uint32_t last_seq = 0;
   Odometry last_odometry;
   double scan_period_s = kDefaultScanPeriodS;
@@ -85,7 +84,7 @@ struct Pipeline::Impl {
   void carry(const Odometry& odo, std::uint32_t seq, FrameStats& stats) {
     carried.clear();
     const std::uint32_t gap = seq - last_seq;  // wraps like the sequence numbers
-    const bool usable = params.memory.enabled && odo.known && last_odometry.known && memory_valid && gap >= 1 &&
+    const bool usable = params.memory.enabled && odo.known && last_odometry.known && gap >= 1 &&
                         gap <= static_cast<std::uint32_t>(params.memory.max_gap_revolutions) &&
                         std::isfinite(odo.speed_mps) && std::isfinite(odo.yaw_rate_radps);
     if (usable) {
@@ -103,7 +102,6 @@ struct Pipeline::Impl {
     } else if (!remembered.empty()) {
       stats.memory_reset = true;
     }
-    memory_valid = params.memory.enabled && odo.known;
     last_seq = seq;
     last_odometry = odo;
   }
@@ -178,7 +176,7 @@ void Pipeline::reset() {
   impl_->blur.reset();
   impl_->frames_since_plane = kPlaneFallbackFrames + 1;
   impl_->remembered.clear();
-  impl_->memory_valid = false;
+  impl_->last_odometry = Odometry{};  // nothing carried into the next frame
 }
 
 bool Pipeline::process(const PointCloud& cloud_lidar, CostGrid& grid, FrameStats& stats) {

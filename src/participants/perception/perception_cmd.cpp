@@ -1,8 +1,9 @@
 // `kart perception`: the perception participant. Reads rt/kart/lidar/points, runs the core pipeline (ground
 // removal, occupancy grid, cost blur) and writes rt/kart/perception/costmap, carrying the source cloud's stamp and
 // sequence. It reads rt/kart/vehicle/state for the kart's odometry, which carries the obstacles that pass under the
-// LiDAR's beams (the blind-zone memory, see MemoryParams). Only the newest cloud is processed: one that arrives while a frame is being processed replaces the
-// waiting one (a late frame is dropped, not queued), and a cloud older than --max-cloud-age-s is dropped.
+// LiDAR's beams (the blind-zone memory, see MemoryParams). Only the newest cloud is processed: one that arrives
+// while a frame is being processed replaces the waiting one (a late frame is dropped, not queued), and a cloud older
+// than --max-cloud-age-s is dropped.
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
