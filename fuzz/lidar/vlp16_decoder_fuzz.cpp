@@ -22,16 +22,9 @@ struct Harness {
     kart::lidar::LidarParams p;
     p.publish_partial_revolutions = true;
     decoder = std::make_unique<kart::lidar::Vlp16Decoder>(p);
-    p.cut_azimuth_deg = 0.0;
-    p.publish_partial_revolutions = false;
-    p.min_range_m = 0.0;
-    builder_full = std::make_unique<kart::lidar::RevolutionBuilder>(kart::lidar::LidarParams{});
-    builder_zero = std::make_unique<kart::lidar::RevolutionBuilder>(p);
     points.reserve(kart::lidar::kMaxPointsPerPacket);
   }
-  std::unique_ptr<kart::lidar::Vlp16Decoder> decoder;
-  std::unique_ptr<kart::lidar::RevolutionBuilder> builder_full;
-  std::unique_ptr<kart::lidar::RevolutionBuilder> builder_zero;
+  std::unique_ptr<kart::lidar::Vlp16Decoder> decoder;  // its state is only statistics
   std::vector<kart::lidar::DecodedPoint> points;
   kart::PointCloud cloud;
 };
@@ -48,21 +41,32 @@ void check_cloud(const kart::PointCloud& cloud) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static Harness h;
-  // A fresh builder state each input keeps runs reproducible; the decoder's state is only statistics.
+  // Every builder starts afresh with each input, so that an input found by the fuzzer reproduces on its own.
   kart::lidar::LidarParams p;
   p.publish_partial_revolutions = (size % 2) == 0;
   p.cut_azimuth_deg = size > 0 ? (data[0] % 36) * 10.0 : 90.0;
   kart::lidar::RevolutionBuilder builder(p);
   builder.keep_decoded_points(size % 3 == 0);
+  kart::lidar::LidarParams zero;
+  zero.cut_azimuth_deg = 0.0;
+  zero.publish_partial_revolutions = false;
+  zero.min_range_m = 0.0;
+  kart::lidar::RevolutionBuilder builder_zero(zero);
+  kart::lidar::RevolutionBuilder builder_full{kart::lidar::LidarParams{}};
 
   std::vector<std::uint8_t> padded(kart::lidar::vlp16::kDataPacketBytes);
   std::size_t off = 0;
   std::int64_t host_ns = 0;
   while (off < size) {
-    // Two prefix bytes give the datagram length (mod 2048), so one input holds many packets.
+    // Two prefix bytes: the low 11 bits give the datagram length (mod 2048), so one input holds many packets;
+    // the top 5 bits repeat the padded packet up to 31 more times, its timestamp stepped by up to 63 ms each
+    // time, so that long streams (a stalled head, a slow clock) fit in a short input.
     std::size_t len = size - off;
+    std::size_t repeats = 0;
     if (size - off >= 2) {
-      len = (static_cast<std::size_t>(data[off]) | (static_cast<std::size_t>(data[off + 1]) << 8)) % 2048;
+      const std::size_t prefix = static_cast<std::size_t>(data[off]) | (static_cast<std::size_t>(data[off + 1]) << 8);
+      len = prefix % 2048;
+      repeats = prefix >> 11;
       off += 2;
       if (len > size - off) len = size - off;
     }
@@ -91,10 +95,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       padded[1203] %= 0xD6;  // timestamp below 3.6e9 us
     }
     if (builder.add_packet(raw, host_ns, h.cloud)) check_cloud(h.cloud);
-    if (builder.add_packet(padded, host_ns, h.cloud)) check_cloud(h.cloud);
-    if (h.builder_zero->add_packet(padded, host_ns, h.cloud)) check_cloud(h.cloud);
-    if (raw.size() >= 512) h.builder_full->add_packet(raw.subspan(0, 512), host_ns, h.cloud);
+    const std::uint32_t step_us = (static_cast<std::uint32_t>(padded[1202]) & 0x3F) * 1000u + 1327u;
+    for (std::size_t r = 0; r <= repeats; ++r) {
+      if (builder.add_packet(padded, host_ns, h.cloud)) check_cloud(h.cloud);
+      if (builder_zero.add_packet(padded, host_ns, h.cloud)) check_cloud(h.cloud);
+      std::uint32_t ts = static_cast<std::uint32_t>(padded[1200]) | (static_cast<std::uint32_t>(padded[1201]) << 8) |
+                         (static_cast<std::uint32_t>(padded[1202]) << 16) |
+                         (static_cast<std::uint32_t>(padded[1203]) << 24);
+      ts = (ts + step_us) % 3'600'000'000u;
+      for (int b = 0; b < 4; ++b) padded[1200 + static_cast<std::size_t>(b)] = static_cast<std::uint8_t>(ts >> (8 * b));
+      host_ns += 1327104;
+    }
+    if (raw.size() >= 512 && builder_full.add_packet(raw.subspan(0, 512), host_ns, h.cloud)) check_cloud(h.cloud);
   }
   if (builder.flush(h.cloud)) check_cloud(h.cloud);
+  if (builder_zero.flush(h.cloud)) check_cloud(h.cloud);
   return 0;
 }

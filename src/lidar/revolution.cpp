@@ -139,13 +139,21 @@ bool RevolutionBuilder::add_packet(std::span<const std::uint8_t> payload, std::i
   last_ts_us_ = ts;
   // A revolution ended by a jump is stamped with the last packet before the jump (the call_* values still hold it).
   if (restart) finish(Boundary::restart, out);
-  call_host_ns_ = host_receive_ns;
-  call_start_sensor_ns_ = hour_base_ns_ + hours_ * kHourNs + static_cast<std::int64_t>(ts) * 1000;
-  call_end_sensor_ns_ = call_start_sensor_ns_ + std::llround(info_.duration_us * 1000.0);
-  if (restart) {
-    start_new(false, call_start_sensor_ns_);
-    prev_rel_deg_ = -1.f;
+  const std::int64_t start_ns = hour_base_ns_ + hours_ * kHourNs + static_cast<std::int64_t>(ts) * 1000;
+  // No turn lasts this long: the head stalled or its azimuths never pass the cut. What came so far goes out as
+  // partial (stamped with the last packet, like a jump) and a new revolution starts with this packet.
+  const bool stalled = !restart && start_ns - origin_ns_ > kMaxRevolutionNs;
+  if (stalled && !points_.empty()) {
+    ++rev_stats_.stall_cuts;
+    KART_LOG_RATE_LIMITED(log::Level::warn, "lidar", "revolution cut after %.3f s without passing the cut azimuth "
+                          "(head stalled?)", static_cast<double>(start_ns - origin_ns_) * 1e-9);
+    finish(Boundary::stall, out);
   }
+  call_host_ns_ = host_receive_ns;
+  call_start_sensor_ns_ = start_ns;
+  call_end_sensor_ns_ = call_start_sensor_ns_ + std::llround(info_.duration_us * 1000.0);
+  if (restart || stalled) start_new(false, call_start_sensor_ns_);
+  if (restart) prev_rel_deg_ = -1.f;  // after a stall the head is still where it was: its next cut counts
 
   packet_counted_ = false;
   std::int64_t packet_origin_ns = origin_ns_;

@@ -32,8 +32,12 @@
 // revolution in progress as partial (stamped with the last packet before the jump) and starts a new one.
 //
 // Steady state. Pass the same `out` every time: its point buffer is swapped with the builder's, so once both
-// buffers have grown to the largest revolution seen (the first few revolutions) nothing is allocated. A revolution holds at most kMaxRevolutionPoints points (a VLP-16
-// at 5 Hz in dual mode makes about 116,000); a head that stopped turning is cut there as partial.
+// buffers have grown to the largest revolution seen (the first few revolutions) nothing is allocated.
+//
+// Stalls. A revolution holds at most kMaxRevolutionPoints points (a VLP-16 at 5 Hz in dual mode makes about
+// 116,000) and lasts at most kMaxRevolutionNs on the sensor clock (2.5 turns at the slowest rate, 5 Hz): a head
+// that stopped turning, or one whose azimuths never pass the cut, is cut at whichever limit comes first, as
+// partial. The time limit also keeps point times (float seconds) exact to well under a microsecond.
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -45,6 +49,7 @@
 namespace kart::lidar {
 
 inline constexpr std::size_t kMaxRevolutionPoints = 131072;
+inline constexpr std::int64_t kMaxRevolutionNs = 500'000'000;
 
 /// What the builder saw, beyond the decoder's counts.
 struct RevolutionStats {
@@ -57,6 +62,7 @@ struct RevolutionStats {
   std::uint64_t merged_cuts = 0;          ///< a second cut within one packet (only with garbage azimuths): not split
   std::uint64_t overflow_cuts = 0;        ///< revolutions cut at kMaxRevolutionPoints
   std::uint64_t overflow_points_dropped = 0;  ///< points dropped because a second overflow came within one packet
+  std::uint64_t stall_cuts = 0;           ///< revolutions cut at kMaxRevolutionNs (the azimuth did not pass the cut)
   bool utc_anchored = false;              ///< sensor stamps are UTC (a GPS RMC fix was seen)
 };
 
@@ -96,7 +102,7 @@ class RevolutionBuilder {
   const LidarParams& params() const { return decoder_.params(); }
 
  private:
-  enum class Boundary { cut, restart, overflow };
+  enum class Boundary { cut, restart, overflow, stall };
   // Ends the revolution in progress. Returns true when it went to `out`.
   bool finish(Boundary why, kart::PointCloud& out);
   void start_new(bool at_cut, std::int64_t origin_ns);

@@ -282,6 +282,33 @@ TEST(RevolutionBuilderTest, StoppedHeadIsCutAtThePointLimit) {
   EXPECT_EQ(builder.revolution_stats().overflow_cuts, 1u);
 }
 
+TEST(RevolutionBuilderTest, StalledHeadWithFewReturnsIsCutAfterHalfASecond) {
+  // A head that stopped turning and sees little (a return every 100th packet) never reaches the point limit:
+  // the time limit cuts it, so no cloud spans more than kMaxRevolutionNs and every point time stays exact.
+  LidarParams p;
+  p.publish_partial_revolutions = true;
+  RevolutionBuilder builder(p);
+  SyntheticHead head;
+  head.rate_hz = 0.0;
+  PointCloud out;
+  std::vector<PointCloud> clouds;
+  for (int k = 0; k < 1000; ++k)  // 1.33 s
+    if (builder.add_packet(head.packet(k, k % 100 == 0 ? 5.0f : 0.0f), k, out)) clouds.push_back(out);
+  ASSERT_EQ(clouds.size(), 2u);
+  EXPECT_EQ(builder.revolution_stats().stall_cuts, 2u);
+  // The last packet before the cut starts within the limit and ends one packet period later.
+  const double limit_s = static_cast<double>(kMaxRevolutionNs) * 1e-9 + vlp16::kPacketPeriodUs * 1e-6;
+  for (const PointCloud& c : clouds) {
+    EXPECT_EQ(c.points.size(), 4u * 384);  // packets 0, 100, 200, 300 (then 400, 500, 600, 700)
+    for (const auto& pt : c.points) {
+      ASSERT_LE(pt.time, 0.f);
+      ASSERT_GE(pt.time, -limit_s);
+    }
+  }
+  EXPECT_FALSE(builder.last_info().complete);
+  EXPECT_LT(clouds[1].sensor_stamp_ns - clouds[0].sensor_stamp_ns, kMaxRevolutionNs + 2'000'000);
+}
+
 // --- real captures ---------------------------------------------------------------------------------------------
 
 TEST(RevolutionBuilderTest, EinrideRecordingGivesTheMeasuredPointsPerRevolution) {
