@@ -2,8 +2,10 @@
 // removal, occupancy grid, cost blur) and writes rt/kart/perception/costmap, carrying the source cloud's stamp and
 // sequence. It reads rt/kart/vehicle/state for the kart's odometry, which carries the obstacles that pass under the
 // LiDAR's beams (the blind-zone memory, see MemoryParams). Only the newest cloud is processed: one that arrives
-// while a frame is being processed replaces the waiting one (a late frame is dropped, not queued), and a cloud older
-// than --max-cloud-age-s is dropped.
+// while a frame is being processed replaces the waiting one (a late frame is dropped, not queued), unless it is
+// stamped before the waiting one (then it is the late one). A cloud stamped more than --max-cloud-age-s from now is
+// dropped on arrival: neither may take the place of a good cloud (a writer replaying old clouds would otherwise
+// starve the planner of fresh ones).
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
@@ -42,8 +44,9 @@ struct Mailbox {
   std::condition_variable cv;
   kart_bounded::msg::PointCloud2 pending;
   SampleIdentity pending_id;
+  std::int64_t pending_stamp_ns = 0;
   bool full = false;
-  std::uint64_t replaced = 0;
+  std::uint64_t late = 0;  ///< replaced while waiting, or arrived stamped before the one waiting: dropped
 };
 
 int run(const Options& o) {
@@ -82,14 +85,30 @@ int run(const Options& o) {
       });
 
   Mailbox box;
+  std::atomic<std::uint64_t> too_old{0};
+  // Outside the accepted age: counted as old, logged (rate-limited) by whichever thread saw it.
+  const auto too_old_to_take = [&](std::int64_t stamp_ns, std::int64_t seq) {
+    const double age_s = static_cast<double>(clock::wall_ns() - stamp_ns) * 1e-9;
+    if (age_s <= o.max_cloud_age_s && age_s >= -o.max_cloud_age_s) return false;
+    too_old.fetch_add(1, std::memory_order_relaxed);
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "cloud %lld dropped: stamped %.3f s from now (limit %.3f s)",
+                          static_cast<long long>(seq), age_s, o.max_cloud_age_s);
+    return true;
+  };
   auto reader = participant.make_reader<dds::CloudTraits>(
       dds::topic::kPoints, dds::type_name::kPointCloud2, dds::profile::kLargeReader,
       [&](const kart_bounded::msg::PointCloud2& msg, const eprosima::fastdds::dds::SampleInfo& info) {
+        const std::int64_t stamp_ns = dds::from_time(msg.header().stamp());
+        if (too_old_to_take(stamp_ns, info.sample_identity.sequence_number().to64long())) return;
         {
           std::lock_guard<std::mutex> lock(box.mutex);
-          if (box.full) ++box.replaced;
+          if (box.full) {
+            ++box.late;  // one of the two goes: the older
+            if (stamp_ns < box.pending_stamp_ns) return;
+          }
           box.pending = msg;  // copies into the same buffers each time: no allocation once grown
           box.pending_id = info.sample_identity;
+          box.pending_stamp_ns = stamp_ns;
           box.full = true;
         }
         box.cv.notify_one();
@@ -110,7 +129,7 @@ int run(const Options& o) {
   perception::FrameStats stats;
   kart_bounded::msg::OccupancyGrid grid_msg;
   kart_bounded::msg::PointCloud2 nonground_msg;
-  std::uint64_t frames = 0, bad_layout = 0, too_old = 0, degraded = 0, remembered_total = 0, memory_resets = 0;
+  std::uint64_t frames = 0, bad_layout = 0, degraded = 0, remembered_total = 0, memory_resets = 0;
   std::int64_t last_report_ns = clock::mono_ns();
   while (!dds::Shutdown::requested()) {
     {
@@ -129,13 +148,8 @@ int run(const Options& o) {
                             static_cast<long long>(id.sequence_number().to64long()), reason);
       continue;
     }
-    const double age_s = static_cast<double>(clock::wall_ns() - cloud.stamp_ns) * 1e-9;
-    if (age_s > o.max_cloud_age_s || age_s < -o.max_cloud_age_s) {
-      ++too_old;
-      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "cloud %lld dropped: stamped %.3f s from now (limit %.3f s)",
-                            static_cast<long long>(id.sequence_number().to64long()), age_s, o.max_cloud_age_s);
-      continue;
-    }
+    // Checked again: it may have waited (a slow frame before it).
+    if (too_old_to_take(cloud.stamp_ns, id.sequence_number().to64long())) continue;
     cloud.seq = static_cast<std::uint32_t>(id.sequence_number().to64long());
     perception::Odometry odo;
     {
@@ -165,10 +179,10 @@ int run(const Options& o) {
     const std::int64_t now = clock::mono_ns();
     if (now - last_report_ns > 5'000'000'000LL) {
       last_report_ns = now;
-      std::uint64_t replaced;
+      std::uint64_t late;
       {
         std::lock_guard<std::mutex> lock(box.mutex);
-        replaced = box.replaced;
+        late = box.late;
       }
       KART_LOG_INFO(kLog,
                     "%llu frames, last %.2f ms (ground %.2f, blur %.2f), %zu points, sigma %.2f/%.2f m; dropped: "
@@ -176,7 +190,7 @@ int run(const Options& o) {
                     "now within %.2f m, %llu carried in all, %llu restarts",
                     static_cast<unsigned long long>(frames), stats.total_ns * 1e-6, stats.ground_ns * 1e-6,
                     stats.blur_ns * 1e-6, stats.input_points, stats.sigma_along_m, stats.sigma_across_m,
-                    static_cast<unsigned long long>(replaced), static_cast<unsigned long long>(too_old),
+                    static_cast<unsigned long long>(late), static_cast<unsigned long long>(too_old.load()),
                     static_cast<unsigned long long>(bad_layout), static_cast<unsigned long long>(reader.samples_lost()),
                     static_cast<unsigned long long>(degraded), stats.remembered_cells, stats.memory_radius_m,
                     static_cast<unsigned long long>(remembered_total),
@@ -184,7 +198,7 @@ int run(const Options& o) {
     }
   }
   KART_LOG_INFO(kLog, "stopping after %llu frames (%llu late frames dropped)", static_cast<unsigned long long>(frames),
-                static_cast<unsigned long long>(box.replaced));
+                static_cast<unsigned long long>(box.late));
   (void)reader;
   (void)state_reader;
   return 0;
