@@ -12,8 +12,11 @@
 //   stop.
 // * Dead end: the first path cell with cost >= blocked_cost_threshold at arc length s_b. The kart's front must
 //   stay stop_margin_m short of it, so the speed is capped by sqrt(2 decel (s_b - front - margin)) in every mode.
-//   When s_b <= v^2 / (2 decel) + front + margin (the kart cannot pass below its stopping distance), the output is
-//   a controlled stop: speed 0, accel -decel (within the vehicle's max_decel), steering along the path.
+//   When s_b <= v t_r + v^2 / (2 decel) + front + margin (t_r the speed controller's response; the kart cannot
+//   pass below its stopping distance), the output is a controlled stop: speed 0, and the deceleration that
+//   stops the front margin short of s_b, at least decel and at most the vehicle's max_decel (a wall that turns
+//   solid late, when its cones first return enough LiDAR points, gets the brakes it needs), steering along the
+//   path.
 //   This catches a wall perpendicular to the kart and an upside-down U: the expansion must go forward every row,
 //   so its path runs into the wall.
 // * Resume rule: after any stop the kart drives again only after resume_clear_frames consecutive clear frames

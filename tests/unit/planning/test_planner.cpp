@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <memory>
 #include <new>
 
 #include "kart/planning/planner.hpp"
@@ -146,6 +147,32 @@ TEST_F(PlannerTest, UpsideDownUStopsWithinOneFrame) {
   EXPECT_TRUE(o.stop);
   EXPECT_EQ(o.stop_reason, StopReason::dead_end);
   EXPECT_EQ(o.speed_mps, 0.0);
+}
+
+TEST_F(PlannerTest, AWallSeenLateGetsTheBrakingItNeedsUpToTheVehicleLimit) {
+  Planner p(params, vehicle);
+  ASSERT_GT(warm_up(p, 6.85), 0);
+  const double t_r = vehicle.speed_lag_s + vehicle.actuation_delay_s;
+  const double v = 6.85, front = vehicle.length_m - vehicle.rear_overhang_m;
+  // Inside the stopping distance the planning deceleration is not enough by definition: the stop asks for what
+  // stops the front stop_margin_m short of the wall, more the later the wall is seen.
+  const double stopping = v * t_r + v * v / (2.0 * params.speed.decel_mps2) + front + params.safety.stop_margin_m;
+  double previous = -params.speed.decel_mps2;
+  for (const double inside_m : {0.3, 1.0, 1.5}) {
+    CostGrid wall = with_wall_at(stopping - inside_m);
+    const PlanOutput& o = frame(p, wall, v);
+    ASSERT_EQ(o.stop_reason, StopReason::dead_end) << inside_m;
+    const double room = o.diag.blocked_arc_m - front - params.safety.stop_margin_m - v * t_r;
+    EXPECT_NEAR(o.accel_mps2, -v * v / (2.0 * room), 1e-9) << inside_m;
+    EXPECT_LT(o.accel_mps2, previous) << inside_m;
+    EXPECT_GT(o.accel_mps2, -vehicle.max_decel_mps2) << inside_m;
+    previous = o.accel_mps2;
+  }
+  // Far too late: the vehicle's limit, never more.
+  CostGrid too_late = with_wall_at(3.0);
+  EXPECT_DOUBLE_EQ(frame(p, too_late, v).accel_mps2, -vehicle.max_decel_mps2);
+  // Standing still in front of it: no braking asked.
+  EXPECT_DOUBLE_EQ(frame(p, too_late, 0.0).accel_mps2, 0.0);
 }
 
 TEST_F(PlannerTest, AWallBeyondTheStoppingDistanceCapsTheSpeed) {
