@@ -289,9 +289,9 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
     stop_output(quality_stop, v_meas);
     return out_;
   }
+  out_.steering_rad = steering;
+  last_steering_rad_ = steering;
   if (dead_end) {
-    out_.steering_rad = steering;
-    last_steering_rad_ = steering;
     set_detail("path blocked (cost >= %d) %.2f m ahead, stopping distance %.2f m",
                params_.safety.blocked_cost_threshold, d.blocked_arc_m, d.stopping_distance_m);
     KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "stop: %s", out_.stop_detail.data());
@@ -304,8 +304,6 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
     if (out_.accel_mps2 < 0.0) out_.accel_mps2 = -std::clamp(needed, decel, vehicle_.max_decel_mps2);
     return out_;
   }
-  out_.steering_rad = steering;
-  last_steering_rad_ = steering;
   if (stopped_) {
     clear_frames_ = clear ? clear_frames_ + 1 : 0;
     d.clear_frames = clear_frames_;
