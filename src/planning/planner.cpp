@@ -60,14 +60,15 @@ void Planner::set_detail(const char* fmt, ...) {
   va_end(args);
 }
 
-void Planner::stop_output(StopReason reason, double measured_speed_mps) {
+void Planner::stop_output(StopReason reason, double measured_speed_mps, double decel_mps2) {
   out_.stop = true;
   out_.stop_reason = reason;
   out_.stop_reason_text = to_string(reason);
   out_.speed_mps = 0.0;
-  // A controlled stop at the planning deceleration (<= the vehicle's max_decel); a kart already standing
-  // still is not asked to brake; an unknown speed gets the full planning deceleration.
-  const double decel = params_.speed.decel_mps2;
+  // A controlled stop at the planning deceleration unless told otherwise (<= the vehicle's max_decel); a kart
+  // already standing still is not asked to brake; an unknown speed gets the deceleration all the same.
+  const double decel =
+      decel_mps2 > 0.0 ? std::min(decel_mps2, vehicle_.max_decel_mps2) : params_.speed.decel_mps2;
   out_.accel_mps2 = (std::isfinite(measured_speed_mps) && measured_speed_mps <= 0.0) ? 0.0 : -decel;
   ++out_.diag.stop_frames;
   stopped_ = true;
@@ -297,11 +298,10 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
     KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "stop: %s", out_.stop_detail.data());
     clear_frames_ = 0;
     d.clear_frames = 0;
-    stop_output(StopReason::dead_end, v_meas);
     // Brakes for the room that is left (the front stop_margin_m short of the blocked cell, after the response).
     const double room = d.blocked_arc_m - front_m - params_.safety.stop_margin_m - v_meas * response_s;
     const double needed = room > 0.0 ? v_meas * v_meas / (2.0 * room) : vehicle_.max_decel_mps2;
-    if (out_.accel_mps2 < 0.0) out_.accel_mps2 = -std::clamp(needed, decel, vehicle_.max_decel_mps2);
+    stop_output(StopReason::dead_end, v_meas, std::max(needed, decel));
     return out_;
   }
   if (stopped_) {

@@ -120,7 +120,8 @@ class Planner {
 
  private:
   bool validate_input(const CostGrid& grid, const VehicleStateInput& state, std::int64_t now_ns);
-  void stop_output(StopReason reason, double measured_speed_mps);
+  // A controlled stop at `decel_mps2` (the planning deceleration when <= 0), at most the vehicle's max_decel.
+  void stop_output(StopReason reason, double measured_speed_mps, double decel_mps2 = 0.0);
   void set_detail(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
   void scan_forward_region(const CostGrid& grid, Cell start);
   void fill_path(const CostGrid& grid);
