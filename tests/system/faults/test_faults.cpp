@@ -421,7 +421,11 @@ class Stack {
       const auto r = kart::test::run({kart::test::kart_bin(), "request", "rearm", "--domain", std::to_string(domain_),
                                       "--timeout-s", "10"},
                                      20s);
-      if (r.exit_code != 0) continue;
+      if (r.exit_code != 0) {
+        // Said, so that a re-arm that never gets through shows why (no driver matched, no state, no ack).
+        std::fprintf(stderr, "kart request rearm exited %d: %s\n", r.exit_code, r.err.c_str());
+        continue;
+      }
       const auto line = driver.wait_for_stderr_from(
           from,
           [](const std::string& l) {
