@@ -10,13 +10,19 @@
 // (of a packet or of a command) is counted by reason and reported every 5 s and at exit.
 // While the watchdog brakes, the steering follows the newest planned path (rt/kart/planning/path) by dead reckoning
 // from the kart's feedback, when that path is fresh (kart/control/stop_path.hpp); otherwise it is held.
+#include <poll.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cerrno>
 #include <cmath>
-#include <condition_variable>
+#include <cstring>
 #include <functional>
 #include <mutex>
+#include <system_error>
 #include <thread>
 
 #include "command.hpp"
@@ -161,6 +167,33 @@ class LidarSide {
 
 // --- Kart side -------------------------------------------------------------------------------------------
 
+/// The vehicle state goes out at least this often, fresh feedback or not.
+constexpr std::int64_t kStatePeriodNs = 20'000'000;
+
+/// Wakes the kart side's loop from a DDS callback: an eventfd it polls beside the CAN bus's descriptor.
+class WakeEvent {
+ public:
+  WakeEvent() : fd_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {
+    if (fd_ < 0) throw std::system_error(errno, std::generic_category(), "eventfd");
+  }
+  ~WakeEvent() { ::close(fd_); }
+  WakeEvent(const WakeEvent&) = delete;
+  WakeEvent& operator=(const WakeEvent&) = delete;
+  int fd() const { return fd_; }
+  void notify() {
+    const std::uint64_t one = 1;
+    // Only EAGAIN can fail here (the counter at its maximum): the loop is then woken already.
+    [[maybe_unused]] const ssize_t n = ::write(fd_, &one, sizeof one);
+  }
+  void clear() {
+    std::uint64_t count = 0;
+    [[maybe_unused]] const ssize_t n = ::read(fd_, &count, sizeof count);
+  }
+
+ private:
+  int fd_;
+};
+
 class KartSide {
  public:
   KartSide(const can::CanParams& params, const VehicleParams& vehicle, const std::string& dbc_path,
@@ -235,7 +268,7 @@ class KartSide {
     have_seq_ = true;
     pending_send_ = true;
     pending_command_ns_ = now_mono;
-    cv_.notify_one();
+    wake_.notify();
   }
 
   /// The planner's newest path (in `base` at the time of the cloud it came from): what a stop steers along.
@@ -266,34 +299,43 @@ class KartSide {
       KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "unknown driver request kind %u ignored", m.kind());
     }
     pending_send_ = true;
-    cv_.notify_one();
+    wake_.notify();
   }
 
   void run() {
-    const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / params_.send_rate_hz));
-    auto next = std::chrono::steady_clock::now();
+    const std::int64_t period_ns = static_cast<std::int64_t>(1e9 / params_.send_rate_hz);
+    std::int64_t next = clock::mono_ns();
     std::int64_t last_state_ns = 0;
     while (!dds::Shutdown::requested()) {
+      // Wake at the next period, when a command or request arrives, when the watchdog is due to trip (a trip must
+      // not wait for the 20 ms grid), or when the kart's feedback arrives (its state goes out at once, so a cloud
+      // sent right after it is planned with the speed the kart has now, not one up to a period old).
+      std::int64_t wake_ns = next;
+      bool send_now = false;
       {
-        std::unique_lock<std::mutex> lock(mutex_);
-        // Wake at the next period, when a command arrives, or when the watchdog is due to trip, whichever is
-        // first: a trip must not wait for the 20 ms grid.
-        auto wake = next;
+        std::lock_guard<std::mutex> lock(mutex_);
         const std::int64_t trip_ns = watchdog_.trip_deadline_ns();
-        if (trip_ns > 0) {
-          const auto trip_at = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(trip_ns));
-          if (trip_at < wake) wake = trip_at;
-        }
-        cv_.wait_until(lock, wake, [&] { return pending_send_ || dds::Shutdown::requested(); });
-        const bool periodic = std::chrono::steady_clock::now() >= next;
-        if (periodic) next += period;
-        if (std::chrono::steady_clock::now() > next + 5 * period) next = std::chrono::steady_clock::now() + period;
-        pending_send_ = false;
-        send_setpoint_locked();
+        if (trip_ns > 0) wake_ns = std::min(wake_ns, trip_ns);
+        send_now = pending_send_;
       }
-      drain_feedback();
-      const std::int64_t now = clock::mono_ns();
-      if (now - last_state_ns >= 20'000'000) {  // vehicle state at 50 Hz
+      if (!send_now) wait_for_event(wake_ns);
+      wake_.clear();
+      const bool fresh_feedback = drain_feedback();
+      std::int64_t now = clock::mono_ns();
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        const bool periodic = now >= next;
+        if (periodic) next += period_ns;
+        if (now > next + 5 * period_ns) next = now + period_ns;
+        const std::int64_t trip_ns = watchdog_.trip_deadline_ns();
+        if (periodic || pending_send_ || (trip_ns > 0 && now >= trip_ns)) {
+          pending_send_ = false;
+          send_setpoint_locked();
+        }
+      }
+      now = clock::mono_ns();
+      // On every batch of fresh feedback, and at least at 50 Hz (a kart that stops answering is still reported).
+      if (fresh_feedback || now - last_state_ns >= kStatePeriodNs) {
         last_state_ns = now;
         publish_state();
       }
@@ -368,7 +410,21 @@ class KartSide {
     last_setpoint_ = sp;
   }
 
-  void drain_feedback() {
+  /// Waits until `until_ns` (monotonic), a wake-up from a DDS callback, or a frame on the bus, whichever is first;
+  /// returns at least every 100 ms so a shutdown is noticed.
+  void wait_for_event(std::int64_t until_ns) {
+    const std::int64_t now = clock::mono_ns();
+    const std::int64_t wait_ns = std::clamp<std::int64_t>(until_ns - now, 0, 100'000'000);
+    if (wait_ns == 0) return;
+    std::array<pollfd, 2> fds{pollfd{bus_->fd(), POLLIN, 0}, pollfd{wake_.fd(), POLLIN, 0}};
+    const timespec ts{static_cast<time_t>(wait_ns / 1'000'000'000), static_cast<long>(wait_ns % 1'000'000'000)};
+    if (::ppoll(fds.data(), fds.size(), &ts, nullptr) < 0 && errno != EINTR)
+      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "waiting on the CAN bus failed: %s", std::strerror(errno));
+  }
+
+  /// Reads what the bus holds now; true when it held fresh feedback.
+  bool drain_feedback() {
+    bool fresh = false;
     for (int i = 0; i < 64; ++i) {
       auto f = bus_->receive(std::chrono::nanoseconds(0));
       if (!f) break;
@@ -384,8 +440,10 @@ class KartSide {
         watchdog_.on_feedback(fb.speed_mps, clock::mono_ns());
         stop_path_.on_odometry(fb.speed_mps, fb.has_steering ? fb.steering_rad : last_setpoint_.steering_rad,
                                clock::wall_ns());
+        fresh = true;
       }
     }
+    return fresh;
   }
 
   void publish_state() {
@@ -422,7 +480,7 @@ class KartSide {
   LatencyTracker& latency_;
   dds::Writer<kart_msgs::msg::VehicleState> state_writer_;
   std::mutex mutex_;
-  std::condition_variable cv_;
+  WakeEvent wake_;
   bool pending_send_ = false;
   bool expect_source_ = false;
   eprosima::fastrtps::rtps::GUID_t cloud_writer_;
