@@ -23,6 +23,11 @@ namespace {
 
 constexpr double kTwoPi = 6.283185307179586;
 constexpr int kMaxCones = 256;
+// The spacing estimate looks for a cone's two neighbours along its boundary among its nearest few cones, and takes
+// two cones as opposite when they are more than 140 deg apart as seen from it (a boundary bending at 2 m spacing
+// round a 3.2 m radius, a kart hairpin's inner edge, is 144 deg).
+constexpr int kSpacingNeighbours = 6;
+constexpr double kOppositeCos = -0.766;  // cos(140 deg)
 
 struct Cone {
   double fwd_m;   // ahead of the LiDAR
@@ -129,18 +134,47 @@ TrackEstimate CostBlur::Impl::estimate(const cv::Mat& occ8) {
     if (seen[0] && seen[1]) centre = 0.5 * (last[0] + last[1]);
   }
 
-  // Spacing: consecutive cones of one side.
+  // Spacing: a cone inside a boundary has its two neighbours along it on either side of it, nearly opposite
+  // (more than kOppositeDeg apart as seen from it); a sample is their mean distance, from the pair of the smallest
+  // sum. No side assignment and no ordering is needed, so a boundary that runs across the grid (a hairpin's far
+  // wall, whose cones would alternate between "left" and "right" of the running centre) gives its true spacing,
+  // and a track narrower than its spacing (Formula Student: 3 m wide, cones 5 m apart) is never measured across.
   int ns = 0;
-  for (int s = 0; s < 2; ++s) {
-    int prev = -1;
-    for (int i = 0; i < n; ++i) {
-      if (side[i] != s) continue;
-      if (prev >= 0) {
-        const double d = std::hypot(cones[i].fwd_m - cones[prev].fwd_m, cones[i].left_m - cones[prev].left_m);
-        if (d >= params.cone_spacing_min_m && d <= params.cone_spacing_max_m) samples[ns++] = d;
+  const double max_d2 = params.cone_spacing_max_m * params.cone_spacing_max_m;
+  for (int i = 0; i < n; ++i) {
+    int near[kSpacingNeighbours];
+    double near_d[kSpacingNeighbours];
+    int k = 0;
+    for (int j = 0; j < n; ++j) {
+      if (j == i) continue;
+      const double dx = cones[j].fwd_m - cones[i].fwd_m, dy = cones[j].left_m - cones[i].left_m;
+      const double d2 = dx * dx + dy * dy;
+      if (d2 > max_d2) continue;
+      // Insertion into the kSpacingNeighbours nearest, kept sorted.
+      int at = std::min(k, kSpacingNeighbours - 1);
+      if (k == kSpacingNeighbours && d2 >= near_d[at]) continue;
+      while (at > 0 && near_d[at - 1] > d2) {
+        near[at] = near[at - 1];
+        near_d[at] = near_d[at - 1];
+        --at;
       }
-      prev = i;
+      near[at] = j;
+      near_d[at] = d2;
+      k = std::min(k + 1, kSpacingNeighbours);
     }
+    double best = 1e18;
+    for (int a = 0; a < k; ++a) {
+      const double ax = cones[near[a]].fwd_m - cones[i].fwd_m, ay = cones[near[a]].left_m - cones[i].left_m;
+      const double da = std::sqrt(near_d[a]);
+      for (int b = a + 1; b < k; ++b) {
+        const double bx = cones[near[b]].fwd_m - cones[i].fwd_m, by = cones[near[b]].left_m - cones[i].left_m;
+        const double db = std::sqrt(near_d[b]);
+        if ((ax * bx + ay * by) > kOppositeCos * da * db) continue;  // not opposite enough
+        best = std::min(best, da + db);
+      }
+    }
+    const double d = 0.5 * best;
+    if (d >= params.cone_spacing_min_m && d <= params.cone_spacing_max_m) samples[ns++] = d;
   }
   if (ns >= 2) {
     est.spacing_valid = true;

@@ -321,6 +321,36 @@ INSTANTIATE_TEST_SUITE_P(FormulaStudentAndKart, AutoTunedBlur,
                                            TrackCase{"kart_6m_2m", 6.0, 2.0, false}),
                          [](const auto& test_info) { return std::string(test_info.param.name); });
 
+TEST(AutoTunedBlur, MeasuresTheConeSpacingAtAHairpinAhead) {
+  // The kart on the right leg of the built-in track's hairpin (5.8 m wide, centre radius 6 m), cones 2 m apart:
+  // the far wall runs across the grid, so a spacing taken between the cones "left" and "right" of a running
+  // centre in forward order mixed its cones with the inner edge's and came out 3-5 m, and the blur along the rows
+  // grew with it until it closed the way round the hairpin.
+  const double w = 5.8, spacing = 2.0, cx = 4.0, cy = 6.0;
+  SceneSpec s;
+  for (double x = -9.0; x < cx; x += spacing) {
+    s.cones.push_back(synthetic::Cone{x, -w / 2});           // outer edge of the kart's leg
+    s.cones.push_back(synthetic::Cone{x, w / 2});            // inner edge (the island between the legs)
+    s.cones.push_back(synthetic::Cone{x, 2.0 * cy - w / 2});  // the island's other side, along the return leg
+  }
+  for (double r : {cy - w / 2, cy + w / 2}) {  // round the hairpin: inner and outer edge
+    const int n = static_cast<int>(std::round(3.14159265358979 * r / spacing));
+    for (int k = 0; k <= n; ++k) {
+      const double a = -1.5707963267949 + 3.14159265358979 * k / n;
+      s.cones.push_back(synthetic::Cone{cx + r * std::cos(a), cy + r * std::sin(a)});
+    }
+  }
+  Pipeline pipe(defaults_from_profile(), kTBaseLidar);
+  CostGrid grid;
+  FrameStats stats;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    s.seed = seed;
+    ASSERT_TRUE(pipe.process(synthetic::render(s).cloud_lidar, grid, stats)) << stats.reason;
+  }
+  EXPECT_NEAR(stats.cone_spacing_m, spacing, 0.15 * spacing);
+  EXPECT_LT(stats.sigma_along_m, 1.2);
+}
+
 TEST(AutoTunedBlur, FixedPaperBlurLeavesGapsOnAFormulaStudentTrack) {
   // The reason for tuning: the paper's fixed blur, fine for cones 2 m apart, leaves the 5 m gaps of an FS track open.
   Pipeline pipe(with_mode(Mode::paper), kTBaseLidar);
