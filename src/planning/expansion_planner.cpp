@@ -28,6 +28,8 @@ void ExpansionParams::validate() const {
   config::require_that(turn_probe_cells >= 1 && turn_probe_cells <= 1000, w, "turn_probe_cells",
                        "must be in [1, 1000] cells");
   config::require_that(turn_probe_ratio > 0.0 && turn_probe_ratio < 1.0, w, "turn_probe_ratio", "must be in (0, 1)");
+  config::require_that(u_turn_min_cells >= 0 && u_turn_min_cells <= 1000, w, "u_turn_min_cells",
+                       "must be in [0, 1000] cells");
   config::require_that(turn_angle_deg > 45.0 && turn_angle_deg < 90.0, w, "turn_angle_deg",
                        "must be in (45, 90) deg: past 45 deg another axis is nearer, at 90 the window cannot follow");
 }
@@ -48,6 +50,7 @@ ExpansionParams load_expansion(config::Reader& r) {
   r.get("turn_angle_deg", p.turn_angle_deg);
   r.get("turn_probe_cells", p.turn_probe_cells);
   r.get("turn_probe_ratio", p.turn_probe_ratio);
+  r.get("u_turn_min_cells", p.u_turn_min_cells);
   r.finish();
   p.validate();
   return p;
@@ -177,7 +180,9 @@ void turning_expansion_plan(const CostGrid& grid, Cell start, const ExpansionPar
     return sum;
   };
   int ar = 1, ac = 0;  // marching direction (rows, cols)
+  int br0 = 0, bc0 = 0;  // the direction before the last turn (none yet)
   int last_turn = 0;   // step of the last turn of the axis
+  Cell turn_cell = start;  // where it was
   Cell prev = start;
   int prev_dir = 0;
   while (out.steps < params.max_expansions) {
@@ -244,11 +249,18 @@ void turning_expansion_plan(const CostGrid& grid, Cell start, const ExpansionPar
             sign = side_cost == left ? -1 : 1;
         }
       }
+      // A U-turn (the reverse of the direction before the last turn) needs a sideways leg of u_turn_min_cells.
+      if (sign != 0 && sign * pr == -br0 && sign * pc == -bc0 &&
+          (prev.row - turn_cell.row) * ar + (prev.col - turn_cell.col) * ac < params.u_turn_min_cells)
+        sign = 0;
       if (sign != 0) {
+        br0 = ar;
+        bc0 = ac;
         ar = sign * pr;
         ac = sign * pc;
         prev_dir = 0;
         last_turn = out.steps;
+        turn_cell = prev;
       }
     }
   }

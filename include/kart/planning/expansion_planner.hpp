@@ -71,6 +71,12 @@ struct ExpansionParams {
   /// straight the sideways probe reaches the wall and at the far wall of a corner the forward one does.
   int turn_probe_cells = 30;
   double turn_probe_ratio = 0.5;
+  /// A turn back onto the reverse of the axis before the last turn (forward, sideways, back: a hairpin) only after
+  /// the path has marched this far along the sideways axis. Inside a tight corner the window's least cost can drag
+  /// the path round after one short sideways stretch and send it back down the corridor the kart is in; a real
+  /// hairpin's legs lie at least twice its radius apart (a 3 m radius still gives more than 4 m on the sideways
+  /// leg between the two 55 deg turns), so 25 cells = 2.5 m refuses the first and keeps the second.
+  int u_turn_min_cells = 25;
 
   void validate() const;
 };
@@ -113,7 +119,8 @@ void expansion_plan(const CostGrid& grid, Cell start, int row_step, const Expans
 /// direction, then the least deviation), but the marching direction is one of the grid's four axes (forward, left,
 /// right, back) and turns to the one nearest to the path's heading whenever the path, over the last
 /// turn_window_cells steps, heads more than turn_angle_deg away from the current one, or when straight on costs far
-/// more than to one side (turn_probe_cells, turn_probe_ratio); at most one turn per window.
+/// more than to one side (turn_probe_cells, turn_probe_ratio); at most one turn per window, and a turn back onto the
+/// reverse of the axis before the last turn only after u_turn_min_cells along the current one.
 /// In a row-forward CostGrid it starts forward (+rows). A hairpin becomes forward, sideways, back. Stops at
 /// max_expansions steps or at the grid's edge (reached_grid_edge). Ties: lower neighbourhood (over the line and the
 /// next one), then the side the last step moved to, then the first side.

@@ -300,6 +300,26 @@ TEST(TurningExpansionTest, GoesRoundAHairpinAndComesBack) {
   EXPECT_LT(out.goal.row, before.row) << "the last steps should run back";
 }
 
+TEST(TurningExpansionTest, TurnsBackOnlyAfterASidewaysLegOfUTurnMinCells) {
+  // Inside a tight corner the least-cost window can drag the path round after a short sideways stretch and send it
+  // back down beside its own start: here a corridor forward to row 30, right for only 15 cells (1.5 m) and back
+  // towards row 0, its return leg merging with the leg the path started in. Turning back there is refused; a real
+  // hairpin (the test above: 60 cells between the legs) still gets its turn back.
+  const CostGrid g = corridor(200, 200, 60, 30, 75, true);
+  ExpansionParams p = params_with(15, 120);
+  p.follow_turns = true;
+  ExpansionPath guarded, unguarded;
+  turning_expansion_plan(g, Cell{10, 60}, p, guarded);
+  p.u_turn_min_cells = 0;
+  turning_expansion_plan(g, Cell{10, 60}, p, unguarded);
+  int lowest_guarded = 1000, lowest_unguarded = 1000;
+  for (std::size_t i = 15; i < guarded.cells.size(); ++i) lowest_guarded = std::min(lowest_guarded, guarded.cells[i].row);
+  for (std::size_t i = 15; i < unguarded.cells.size(); ++i)
+    lowest_unguarded = std::min(lowest_unguarded, unguarded.cells[i].row);
+  EXPECT_LT(lowest_unguarded, 15) << "without the guard the path should run back beside its start";
+  EXPECT_GE(lowest_guarded, 22) << "the path ran back down the corridor it started in";
+}
+
 TEST(TurningExpansionTest, OnAStraightValleyItIsTheRowByRowExpansion) {
   const CostGrid g = testing::straight_track(300, 200, -0.4);
   ExpansionParams p = params_with(15, 120);
@@ -334,6 +354,10 @@ TEST(ExpansionPlannerTest, ParamsAreValidatedAndLoadedStrictly) {
   EXPECT_THROW(load_expansion(bad_rule), config::ConfigError);
   auto zero = config::Reader::from_string("max_expansions: 0\n");
   EXPECT_THROW(load_expansion(zero), config::ConfigError);
+  auto u_turn = config::Reader::from_string("u_turn_min_cells: 40\n");
+  EXPECT_EQ(load_expansion(u_turn).u_turn_min_cells, 40);
+  auto bad_u_turn = config::Reader::from_string("u_turn_min_cells: -1\n");
+  EXPECT_THROW(load_expansion(bad_u_turn), config::ConfigError);
   auto turns = config::Reader::from_string("follow_turns: true\nturn_window_cells: 12\nturn_angle_deg: 60\n");
   const ExpansionParams t = load_expansion(turns);
   EXPECT_TRUE(t.follow_turns);
