@@ -17,6 +17,7 @@ planner:
     turn_angle_deg: 55.0         # more than 55 deg away from it,
     turn_probe_cells: 30         # or when the next 3 m straight on cost more than
     turn_probe_ratio: 0.5        # twice the next 3 m to one side
+    u_turn_min_cells: 25         # a turn back (a hairpin) only after 2.5 m sideways
   pure_pursuit:
     lookahead: speed_scheduled   # goal (the paper: pursue the goal point) | speed_scheduled
     lookahead_gain_s: 1.0          # lookahead = 1 s of travel: long enough to damp the steering lag
@@ -35,6 +36,7 @@ planner:
     decel_mps2: 5.0              # planning and controlled-stop braking (vehicle limit 6.0)
     control_period_s: 0.1
     brake_for_horizon: true      # always able to stop before the end of the seen path
+    near_turn_from_steering: true  # up to the lookahead: the pursuit arc's curvature, not the path's first metres
   safety:
     blocked_cost_threshold: 80
     stop_margin_m: 0.5

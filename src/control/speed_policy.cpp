@@ -49,6 +49,7 @@ SpeedParams load_speed(config::Reader& r) {
   r.get("decel_mps2", p.decel_mps2);
   r.get("control_period_s", p.control_period_s);
   r.get("brake_for_horizon", p.brake_for_horizon);
+  r.get("near_turn_from_steering", p.near_turn_from_steering);
   r.finish();
   return p;
 }
@@ -144,7 +145,8 @@ SpeedCommand SpeedPolicy::compute(const PathView& path, double measured_speed_mp
   for (std::size_t i = 0; i < n; ++i) {
     double v = v_top;
     if (params_.mode == SpeedMode::fast) {
-      const double k = std::abs(kappa_[i]);
+      const bool near = params_.near_turn_from_steering && path.arc_m[i] < limits.near_arc_m;
+      const double k = near ? std::abs(limits.near_curvature_1pm) : std::abs(kappa_[i]);
       out.max_abs_curvature_1pm = std::max(out.max_abs_curvature_1pm, k);
       if (k > 1e-6) v = std::min(v, std::max(params_.min_turn_speed_mps, std::sqrt(a_lat / k)));
       const int c = path.cost[i];

@@ -329,6 +329,9 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   // Speed from the path up to the first blocked cell (what lies beyond a wall means nothing), with the stop
   // point the kart's front must stay short of.
   control::SpeedLimits limits;
+  // Up to the pursuit's lookahead the kart drives the pursuit's arc, not the path's first metres.
+  limits.near_arc_m = d.lookahead_m;
+  limits.near_curvature_1pm = d.curvature_1pm;
   if (blocked) limits.stop_by_arc_m = d.blocked_arc_m - front_m - params_.safety.stop_margin_m;
   // Fast mode never outruns what it sees: it can always stop its front short of the end of the seen path, by the
   // same rule as before a blocked cell, so a wall that comes into view at the horizon is no emergency.

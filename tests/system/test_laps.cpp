@@ -103,7 +103,7 @@ std::string dead_end_track(const std::string& name, double wall_at_m, bool u_sha
   return path;
 }
 
-TEST_F(Laps, PaperAndFastModesDriveFiveCleanLapsAndFastBeatsPaperByAQuarter) {
+TEST_F(Laps, PaperAndFastModesDriveFiveCleanLapsAndFastBeatsPaperByAQuarterWithSteadyLaps) {
   // The paper's constant speed (the dead-end safety may still slow it): five laps, no cone.
   const RunResult paper = drive("paper5", {"--laps", "5", "--mode", "paper"}, 42);
   ASSERT_EQ(paper.exit_code, 0) << paper.err;
@@ -125,10 +125,10 @@ TEST_F(Laps, PaperAndFastModesDriveFiveCleanLapsAndFastBeatsPaperByAQuarter) {
   EXPECT_LE(number(fast.report, "frames_dropped"), 2);
   const auto fast_laps = list(fast.report, "lap_times_s");
   ASSERT_EQ(fast_laps.size(), 5u);
+  // The flying laps (2-5; lap 1 starts from a standstill) within a quarter of a second of each other.
   const auto [flo, fhi] = std::minmax_element(fast_laps.begin() + 1, fast_laps.end());
-  // The spread of the flying laps (2-5; lap 1 starts from a standstill) is reported, not asserted: it is not yet
-  // within the quarter second (README, known limits).
   std::printf("fast mode: flying-lap spread %.2f s\nfast mode report:\n%s\n", *fhi - *flo, fast.report.c_str());
+  EXPECT_LE(*fhi - *flo, 0.25) << fast.report;
 }
 
 TEST_F(Laps, StopsBeforeAWallPerpendicularToTheKart) {

@@ -49,6 +49,13 @@ struct SpeedParams {
   double control_period_s = 0.1;
   /// Treat the path's end as a possible wall: never faster than what stops before the end of the seen path.
   bool brake_for_horizon = true;
+  /// Fast mode: within the first SpeedLimits::near_arc_m of the path the turn limit takes the curvature the
+  /// steering follows there (SpeedLimits::near_curvature_1pm; the planner gives pure pursuit's arc to its
+  /// lookahead point) instead of the path's. A grid path's first metres are the join from where the kart is to
+  /// the valley floor: a kink whose size depends on how far off the floor the kart happens to be, which the
+  /// pursuit does not follow (it steers for a point 4-9 m ahead) and which braked the kart by 1-2 m/s for a frame
+  /// now and then, a different frame and amount on every lap.
+  bool near_turn_from_steering = false;
 
   /// Throws config::ConfigError naming the field when a value is out of range (also against the vehicle).
   void validate(const VehicleParams& vehicle) const;
@@ -61,6 +68,9 @@ const char* to_string(SpeedMode mode);
 /// Where the kart must be stopped by, in arc length from the rear axle; infinity when nothing.
 struct SpeedLimits {
   double stop_by_arc_m = std::numeric_limits<double>::infinity();
+  /// With SpeedParams::near_turn_from_steering: up to this arc length, the turn limit uses near_curvature_1pm.
+  double near_arc_m = 0.0;
+  double near_curvature_1pm = 0.0;
 };
 
 struct SpeedCommand {

@@ -167,6 +167,46 @@ TEST(SpeedPolicyTest, BrakesInTimeForATurnItSeesAhead) {
   EXPECT_GT(sp.compute(make_path(14.0, 0.0, 14.0).view(), 8.0, {}).speed_mps, 8.0);
 }
 
+TEST(SpeedPolicyTest, WithinTheLookaheadTheTurnLimitIsTheCurvatureTheSteeringFollows) {
+  // A grid path's first metres join the kart to the valley floor: here a 0.5 m step sideways over the first 1 m
+  // (five rows of one cell each, then straight on for 15 m). The path's own curvature there brakes the kart; the
+  // pursuit steers for a point 9 m ahead and drives an arc of nearly no curvature through it.
+  const VehicleParams v;
+  SpeedParams p;
+  p.curvature_window_m = 5.0;
+  TestPath kink;
+  double arc = 0.6;
+  for (int i = 0; i <= 160; ++i) {
+    const PathPoint q{0.6 + 0.1 * i, i < 10 ? 0.05 * i : 0.5};
+    if (!kink.pts.empty()) arc += std::hypot(q.x_m - kink.pts.back().x_m, q.y_m - kink.pts.back().y_m);
+    kink.pts.push_back(q);
+    kink.arc.push_back(arc);
+    kink.cost.push_back(10);
+  }
+  SpeedLimits near;
+  near.near_arc_m = 9.0;
+  near.near_curvature_1pm = 2.0 * 0.5 / (9.0 * 9.0);  // the pursuit arc through (9, 0.5)
+  SpeedPolicy path_only(p, v, 200);
+  const double v_path = path_only.compute(kink.view(), 9.0, near).speed_mps;  // the option is off
+  p.near_turn_from_steering = true;
+  SpeedPolicy steering(p, v, 200);
+  const double v_steer = steering.compute(kink.view(), 9.0, near).speed_mps;
+  EXPECT_LT(v_path, 8.5) << "the kink should brake the kart when the path's curvature counts";
+  EXPECT_NEAR(v_steer, 9.0 + v.max_accel_mps2 * p.control_period_s, 1e-9) << "the pursuit's arc is nearly straight";
+  // Beyond the lookahead the path's curvature still counts: a 6 m turn 5 m ahead brakes from 10 m/s.
+  SpeedLimits short_near;
+  short_near.near_arc_m = 4.0;
+  short_near.near_curvature_1pm = 0.0;
+  EXPECT_LT(steering.compute(make_path(5.0, 6.0, 12.0).view(), 10.0, short_near).speed_mps, 9.4);
+  // Inside the lookahead a tight pursuit arc limits the speed as a tight path would.
+  steering.reset();
+  SpeedLimits tight;
+  tight.near_arc_m = 9.0;
+  tight.near_curvature_1pm = 1.0 / 8.0;
+  const double v_grip = std::sqrt(v.max_lat_accel_mps2 * p.lat_accel_margin * 8.0);
+  EXPECT_LE(steering.compute(make_path(16.0, 0.0, 16.0).view(), 8.0, tight).speed_mps, v_grip * 1.001);
+}
+
 TEST(SpeedPolicyTest, RespectsTheAccelerationLimitsFromTheMeasuredSpeed) {
   const VehicleParams v;
   SpeedParams p;
