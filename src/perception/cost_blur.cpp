@@ -135,7 +135,7 @@ TrackEstimate CostBlur::Impl::estimate(const cv::Mat& occ8) {
   }
 
   // Spacing: a cone inside a boundary has its two neighbours along it on either side of it, nearly opposite
-  // (more than kOppositeDeg apart as seen from it); a sample is their mean distance, from the pair of the smallest
+  // (more than 140 deg apart as seen from it); a sample is their mean distance, from the pair of the smallest
   // sum. No side assignment and no ordering is needed, so a boundary that runs across the grid (a hairpin's far
   // wall, whose cones would alternate between "left" and "right" of the running centre) gives its true spacing,
   // and a track narrower than its spacing (Formula Student: 3 m wide, cones 5 m apart) is never measured across.
