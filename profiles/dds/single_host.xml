@@ -1,18 +1,16 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Single host, low latency: every participant on one machine.
-     Transports: our own shared-memory transport with a 16 MiB segment (the built-in one has 512 KiB and loses
-     large clouds) plus UDPv4 restricted to 127.0.0.1, so that discovery is visible to tools on loopback and
-     nothing leaves the host. Built-in transports are off. Large topics use data-sharing (bounded types).
+     Transport: UDPv4 restricted to 127.0.0.1 (discovery and the small topics; nothing leaves the host, and tools on
+     loopback see discovery). The large topics (cloud, grid; bounded types) go by data-sharing, which is required.
+     No shared-memory transport: in Fast DDS 2.9 its ports are shared between processes (every participant of a
+     domain listens on the same discovery port), and a participant killed with SIGKILL leaves them in a state in
+     which participants started after it can fail to discover or to hear the others (eProsima/Fast-DDS issues 2811,
+     5053, 5469, pull request 4728). Data-sharing segments belong to one endpoint each and are named by its
+     GUID, so a restarted participant never reuses a dead one's. Built-in transports are off.
      Placeholders @NAME@ are filled in by the kart program before loading (see README "DDS profiles"). -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
-      <transport_descriptor>
-        <transport_id>kart_shm</transport_id>
-        <type>SHM</type>
-        <segment_size>16777216</segment_size>
-        <port_queue_capacity>512</port_queue_capacity>
-      </transport_descriptor>
       <transport_descriptor>
         <transport_id>kart_udp_loopback</transport_id>
         <type>UDPv4</type>
@@ -34,7 +32,6 @@
           </discovery_config>
         </builtin>
         <userTransports>
-          <transport_id>kart_shm</transport_id>
           <transport_id>kart_udp_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>

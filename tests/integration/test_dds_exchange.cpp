@@ -121,7 +121,9 @@ TEST_F(DdsExchange, EveryMessageTypeArrivesIntactOnTheSingleHostProfile) {
     SCOPED_TRACE(std::string(c.topic) + " size " + std::to_string(c.size));
     const Exchange ex = exchange(c.topic, 6, c.size, profile("single_host.xml"));
     expect_identical(ex, 6);
-    if (!ex.sent.empty() && c.expect_bytes) EXPECT_EQ(ex.sent.begin()->second.size, c.expect_bytes);
+    if (!ex.sent.empty() && c.expect_bytes) {
+      EXPECT_EQ(ex.sent.begin()->second.size, c.expect_bytes);
+    }
   }
 }
 
@@ -139,8 +141,7 @@ TEST_F(DdsExchange, TopicAndTypeNamesOnTheWireAreTheRos2Ones) {
   if (std::system("command -v tshark >/dev/null 2>&1") != 0) GTEST_SKIP() << "tshark is not installed";
   const std::string dir = kart::test::temp_dir("tshark");
   const std::string capture = dir + "/discovery.pcapng";
-  // Capture UDP on loopback while the exchange runs with the UDP-loopback profile (with shared memory, discovery
-  // between local participants would not cross loopback at all).
+  // Capture UDP on loopback while the exchange runs with the UDP-loopback profile (every RTPS message on UDP).
   Process tshark({"tshark", "-i", "lo", "-f", "udp", "-w", capture});
   ASSERT_TRUE(tshark.wait_for_stderr("Capturing on", 30s)) << tshark.err_text();
   const std::map<std::string, std::string> expected = {
@@ -198,25 +199,11 @@ TEST_F(DdsExchange, PointCloudsTravelByDataSharingNotOverUdp) {
   const std::uint64_t udp = loopback_bytes_for_clouds(profile("udp_loopback.xml"), &payload);
   EXPECT_GT(udp, payload) << "the control run did not move the clouds over loopback";
 
-  // Single-host profile: data-sharing is ON for the large topics (the writer cannot even be created without it),
-  // so the clouds do not cross loopback; discovery and the other topics are small.
+  // Single-host profile: no shared-memory transport, UDP on loopback, and data-sharing ON for the large topics
+  // (the writer cannot even be created without it). The clouds do not cross loopback: only data-sharing can have
+  // carried them; discovery and the other topics are small.
   const std::uint64_t single = loopback_bytes_for_clouds(profile("single_host.xml"), &payload);
   EXPECT_LT(single, payload / 20) << "clouds crossed loopback: a silent fallback from data-sharing";
-
-  // The same with the shared-memory transport removed: what carries the clouds now can only be data-sharing.
-  const std::string dir = kart::test::temp_dir("datasharing");
-  std::ifstream in(profile("single_host.xml"));
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string xml = text.str();
-  const std::string shm_ref = "<transport_id>kart_shm</transport_id>\n";
-  const auto ref = xml.rfind(shm_ref);
-  ASSERT_NE(ref, std::string::npos);
-  xml.erase(xml.rfind("          " + shm_ref), 10 + shm_ref.size());
-  const std::string file = dir + "/datasharing_udp.xml";
-  std::ofstream(file) << xml;
-  const std::uint64_t ds_only = loopback_bytes_for_clouds(file, &payload);
-  EXPECT_LT(ds_only, payload / 20) << "without shared memory the clouds went over UDP: data-sharing was not used";
 }
 
 }  // namespace

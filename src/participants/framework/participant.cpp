@@ -346,6 +346,8 @@ class WriterListener final : public eprosima::fastdds::dds::DataWriterListener {
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
                               const eprosima::fastdds::dds::PublicationMatchedStatus& s) override {
     matched_->store(s.current_count);
+    // Said on every change, so that a participant restarted after a crash shows whether it found its peers.
+    KART_LOG_INFO(kLog, "%s: %d reader(s) matched (%+d)", topic_.c_str(), s.current_count, s.current_count_change);
     detail::wait_counter(nullptr, 0, std::chrono::milliseconds(0));  // wake waiters
   }
   void on_offered_incompatible_qos(eprosima::fastdds::dds::DataWriter*,
@@ -421,6 +423,7 @@ void log_take_failure(const char* topic, int code) {
 void ReaderListenerBase::on_subscription_matched(eprosima::fastdds::dds::DataReader*,
                                                  const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) {
   matched->store(s.current_count);
+  KART_LOG_INFO(kLog, "%s: %d writer(s) matched (%+d)", topic_.c_str(), s.current_count, s.current_count_change);
   wait_counter(nullptr, 0, std::chrono::milliseconds(0));
 }
 void ReaderListenerBase::on_requested_incompatible_qos(eprosima::fastdds::dds::DataReader*,

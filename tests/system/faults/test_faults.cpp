@@ -553,17 +553,6 @@ class FaultsOnARealTimeLap : public ::testing::Test {
   }
 };
 
-/// `fastdds shm clean`: removes the shared-memory files of Fast DDS participants whose process is gone (the
-/// running ones keep theirs). Fast DDS's own tool, from its Debian package; skipped with a note without it.
-void clean_shm_after_crash() {
-  if (::access("/usr/bin/fastdds", X_OK) != 0) {
-    std::fprintf(stderr, "fastdds not installed: shared-memory files of the killed participant left in place\n");
-    return;
-  }
-  const auto r = kart::test::run({"/usr/bin/fastdds", "shm", "clean"}, std::chrono::seconds(30));
-  if (r.exit_code != 0) std::fprintf(stderr, "fastdds shm clean exited %d: %s\n", r.exit_code, r.err.c_str());
-}
-
 TEST_F(FaultsOnARealTimeLap, EachFaultEndsInAControlledStopWithoutAConeAndTheLapGoesOnAfterRecovery) {
   const int n = repeats();
   Stack stack(60, "faults");
@@ -637,19 +626,16 @@ TEST_F(FaultsOnARealTimeLap, EachFaultEndsInAControlledStopWithoutAConeAndTheLap
         }
       EXPECT_EQ(rows[*still].cone_hits, at_fault.cone_hits) << "a cone was hit while stopping";
 
-      // Recovery: the participant back, the operator re-arms, the lap goes on. A killed participant leaves its
-      // Fast DDS shared-memory files behind, and they can keep later participants on the host from discovering the
-      // others (in two CI runs the operator's `kart request` found no driver for 60 s after the third SIGKILL of
-      // perception): as after any crash, they are cleaned before the restart.
+      // Recovery: the participant back, the operator re-arms, the lap goes on. (The restarted participant must find
+      // the others by itself: the single-host profile has no shared-memory transport, whose ports a killed
+      // participant leaves broken in Fast DDS 2.9; see profiles/dds/single_host.xml.)
       switch (fault) {
         case Fault::kill_perception:
           ASSERT_TRUE(stack.proc(Role::perception).wait(5s));
-          clean_shm_after_crash();
           stack.launch(Role::perception);
           break;
         case Fault::kill_planner:
           ASSERT_TRUE(stack.proc(Role::planner).wait(5s));
-          clean_shm_after_crash();
           stack.launch(Role::planner);
           break;
         case Fault::lidar_silent: stack.relay().set_forwarding(true); break;
