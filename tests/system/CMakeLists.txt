@@ -5,6 +5,10 @@ kart_add_gtest(NAME test_laps SOURCES test_laps.cpp LIBS kart_test_support LABEL
 set_tests_properties(test_laps PROPERTIES RESOURCE_LOCK loopback_traffic)
 kart_add_gtest(NAME test_generalisation SOURCES test_generalisation.cpp LIBS kart_test_support LABELS "system" TIMEOUT 2400)
 set_tests_properties(test_generalisation PROPERTIES RESOURCE_LOCK loopback_traffic)
+# The simulator in lockstep against a stand-in stack that answers late (tags, not timing, pair answers).
+kart_add_gtest(NAME test_lockstep SOURCES test_lockstep.cpp LIBS kart_test_support kart_can kart_lidar kart_common
+               LABELS "system" TIMEOUT 300)
+set_tests_properties(test_lockstep PROPERTIES RESOURCE_LOCK loopback_traffic)
 add_subdirectory(vm)
 add_subdirectory(netns)
 add_subdirectory(security)

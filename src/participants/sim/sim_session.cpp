@@ -132,15 +132,49 @@ void Session::receive_frames(double sim_now_s, bool lockstep, bool counts_as_ans
     if (!have_tag_ || cmd.source_seq != last_tag_) {
       have_tag_ = true;
       last_tag_ = cmd.source_seq;
-      // A tag that changes while the simulator waits answers the revolution it just sent; one found in the queue
-      // before sending (a late answer to an earlier revolution) only updates the command.
-      if (counts_as_answer) {
+      // Real time: a tag that changes answers the newest revolution. Lockstep: one found in the queue before
+      // sending, or one for an earlier revolution, only updates the command.
+      if (counts_as_answer && (!lockstep || answers_awaited_revolution(cmd.source_seq))) {
         new_tag_ = true;
-        if (last_revolution_sent_ns_ > 0)
+        if (last_revolution_sent_ns_ > 0 && (!lockstep || in_step_))
           latencies_ms_.push_back(static_cast<double>(clock::mono_ns() - last_revolution_sent_ns_) * 1e-6);
       }
     }
   }
+}
+
+bool Session::answers_awaited_revolution(std::uint8_t tag) {
+  // How far behind an answer may be and still be taken for a late one; further means the tags moved.
+  constexpr int kLateWindow = 16;
+  const auto awaited = static_cast<std::uint8_t>(awaited_revolution_ & 0xFF);
+  if (in_step_) {
+    const int diff = static_cast<std::int8_t>(static_cast<std::uint8_t>(tag - awaited - tag_offset_));
+    if (diff == 0) return true;
+    if (diff < 0 && diff >= -kLateWindow) {
+      ++late_answers_;
+      return false;
+    }
+    // Ahead (the driver skipped a cloud) or far behind (a restarted driver): follow the tags.
+    tag_offset_ = static_cast<std::uint8_t>(tag - awaited);
+    ++tag_jumps_;
+    KART_LOG_WARN(kLog, "lockstep: revolution %lld answered by tag %u, %d from the one expected: following it",
+                  static_cast<long long>(awaited_revolution_), static_cast<unsigned>(tag), diff);
+    return true;
+  }
+  if (probing_) {
+    // Sent while nothing else was outstanding: this answer is the awaited revolution's.
+    tag_offset_ = static_cast<std::uint8_t>(tag - awaited);
+    in_step_ = true;
+    probing_ = false;
+    in_step_from_ = awaited_revolution_;
+    KART_LOG_INFO(kLog, "lockstep: revolution %lld answered by tag %u: in step from here",
+                  static_cast<long long>(awaited_revolution_), static_cast<unsigned>(tag));
+    return true;
+  }
+  // The stack answers, but whether this revolution or an earlier one is unknown: taken (it ends the wait), and the
+  // simulator holds until the stack is quiet before the next revolution.
+  need_quiet_ = true;
+  return true;
 }
 
 bool Session::finished(std::string& why) const {
@@ -204,9 +238,11 @@ sim::RunReport Session::run(const std::function<bool()>& stop,
       lidar_.generate(t0, t1, pose_fn, sink);
       last_revolution_sent_ns_ = clock::mono_ns();
       ++frames_;
-      // Wait for the command derived from this revolution (startup: until the stack answers at all).
+      // Wait for the command derived from this revolution (until in step: at most 0.5 s, the stack may not be up).
       new_tag_ = false;
-      const double wait_s = have_tag_ ? p_.lockstep_wait_s : std::min(p_.lockstep_wait_s, 0.5);
+      awaited_revolution_ = k;
+      const bool probe = probing_;
+      const double wait_s = in_step_ ? p_.lockstep_wait_s : std::min(p_.lockstep_wait_s, 0.5);
       const std::int64_t deadline = clock::mono_ns() + static_cast<std::int64_t>(wait_s * 1e9);
       while (!new_tag_ && clock::mono_ns() < deadline && !stop()) {
         receive_frames(t1, true, /*counts_as_answer=*/true);
@@ -216,6 +252,28 @@ sim::RunReport Session::run(const std::function<bool()>& stop,
         ::poll(&pfd, 1, 5);
       }
       if (!new_tag_ && armed_) ++frames_dropped_;
+      if (probe && !new_tag_) probing_ = false;  // the probe went unanswered: the stack is not up yet
+      if (need_quiet_) {
+        // Hold (the model does not move) until no new tag has come for 0.5 s, at most 1 s (the driver's lockstep
+        // watchdog allows 2 s): every answer in flight is then in, and the next revolution is the only one
+        // outstanding, so its answer tells which tag answers which revolution.
+        need_quiet_ = false;
+        const std::int64_t hold_start = clock::mono_ns();
+        std::int64_t quiet_since = hold_start;
+        std::uint8_t tag = last_tag_;
+        while (!stop()) {
+          const std::int64_t now = clock::mono_ns();
+          if (now - quiet_since >= 500'000'000LL || now - hold_start >= 1'000'000'000LL) break;
+          receive_frames(t1, true, /*counts_as_answer=*/false);
+          if (last_tag_ != tag) {
+            tag = last_tag_;
+            quiet_since = clock::mono_ns();
+          }
+          struct pollfd pfd {bus_->fd(), POLLIN, 0};
+          ::poll(&pfd, 1, 5);
+        }
+        probing_ = true;
+      }
       if (!armed_ && static_cast<double>(clock::mono_ns() - wall_start_ns_) * 1e-9 > p_.startup_wait_s) {
         why = "the stack never armed the kart";
         break;
@@ -223,6 +281,11 @@ sim::RunReport Session::run(const std::function<bool()>& stop,
       ended = finished(why);
       progress();
     }
+    KART_LOG_INFO(kLog,
+                  "lockstep: in step from revolution %lld; %llu late answers applied but not waited for, %llu tag "
+                  "jumps followed",
+                  static_cast<long long>(in_step_from_), static_cast<unsigned long long>(late_answers_),
+                  static_cast<unsigned long long>(tag_jumps_));
   } else {
     const double chunk = lidar_.packet_period_s();
     double t = 0.0;

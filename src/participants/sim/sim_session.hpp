@@ -2,10 +2,13 @@
 // The simulation loop behind `kart sim`: the kart model and the LiDAR ray-caster (kart_sim) on one side, real
 // VLP-16 packets over UDP to the driver and real CAN frames over the UDP CAN backend on the other. No DDS here.
 //
-// Lockstep: the simulator sends one revolution's packets, then waits for the command derived from it (the CAN
-// command frame whose source tag changes), applies it after a fixed modelled pipeline latency, and only then
-// advances. Results do not depend on how fast the machine is. Real time: packets go out at the sensor's rate
-// and commands apply when they arrive.
+// Lockstep: the simulator sends one revolution's packets, then waits for the command derived from it, applies it
+// after a fixed modelled pipeline latency, and only then advances. Results do not depend on how fast the machine
+// is. Which command answers which revolution: the CAN command frame carries the low 8 bits of the driver's cloud
+// sequence number, one per revolution, so revolution k is answered by tag k + offset. The offset is learnt once,
+// from a revolution sent while nothing else is outstanding (after the stack has gone quiet); from then on an
+// answer to an earlier revolution (late) is applied but not taken for the awaited one. Real time: packets go out
+// at the sensor's rate and commands apply when they arrive.
 #include <cstdint>
 #include <cstdio>
 #include <functional>
@@ -64,6 +67,8 @@ class Session {
 
  private:
   void receive_frames(double sim_now_s, bool lockstep, bool counts_as_answer);
+  /// Lockstep: whether a new tag answers the awaited revolution (and learns or follows the tag offset).
+  bool answers_awaited_revolution(std::uint8_t tag);
   void step_model_to(double t_s);
   void send_feedback(double t_s);
   void write_trace(const sim::KartState& s);
@@ -97,6 +102,15 @@ class Session {
   double last_trace_s_ = -1.0;
   sim::ActuatorCommand last_command_{};
   std::int64_t last_revolution_sent_ns_ = 0;
+  // Lockstep tag bookkeeping (see the top of this file).
+  bool in_step_ = false;            ///< tag_offset_ is known: revolution k is answered by tag k + tag_offset_
+  bool probing_ = false;            ///< the awaited revolution was sent after the stack went quiet
+  bool need_quiet_ = false;         ///< an answer came while the offset was unknown: hold, then probe
+  std::uint8_t tag_offset_ = 0;
+  std::int64_t awaited_revolution_ = 0;
+  std::int64_t in_step_from_ = -1;  ///< the revolution whose answer set the offset
+  std::uint64_t late_answers_ = 0;  ///< answers to earlier revolutions, applied but not taken for the awaited one
+  std::uint64_t tag_jumps_ = 0;     ///< times the tags moved (a cloud the driver skipped, a restarted driver)
 };
 
 }  // namespace kart::simulation
