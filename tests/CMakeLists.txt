@@ -1,5 +1,5 @@
 # Support code for tests that run programs as processes (integration and system tests).
-add_library(kart_test_support STATIC support/process.cpp)
+add_library(kart_test_support STATIC support/process.cpp support/report.cpp)
 target_include_directories(kart_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(kart_test_support PRIVATE KART_DATA_DIR_DEFAULT="${KART_DATA_DIR}")
 target_link_libraries(kart_test_support PUBLIC Threads::Threads)

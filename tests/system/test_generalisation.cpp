@@ -8,16 +8,11 @@
 #include <sstream>
 
 #include "process.hpp"
+#include "report.hpp"
 
 namespace {
 using namespace std::chrono_literals;
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 std::string field(const std::string& json, const std::string& key) {
   std::smatch m;
@@ -37,7 +32,7 @@ TEST(Generalisation, TwentyGeneratedTracksInFastMode) {
                                     "--domain", std::to_string(49), "--timeout-s", "400",
                                     "--sim-arg=--max-sim-time-s", "--sim-arg=240"},
                                    450s);
-    const std::string report = read_file(dir + "/report.json");
+    const std::string report = kart::test::read_file(dir + "/report.json");
     const std::string result = field(report, "result"), hits = field(report, "cone_hits");
     const bool good = result == "completed" && hits == "0";
     ok += good ? 1 : 0;

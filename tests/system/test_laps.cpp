@@ -11,37 +11,30 @@
 #include <sstream>
 
 #include "process.hpp"
+#include "report.hpp"
 
 namespace {
 using namespace std::chrono_literals;
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 double number(const std::string& json, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *(-?[0-9.eE+-]+)"))) {
+  const auto v = kart::test::json_number(json, key);
+  if (!v) {
     ADD_FAILURE() << "no " << key << " in the report:\n" << json;
     return -1;
   }
-  return std::stod(m[1]);
+  return *v;
 }
 bool boolean(const std::string& json, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *(true|false)"))) {
+  const auto v = kart::test::json_bool(json, key);
+  if (!v) {
     ADD_FAILURE() << "no " << key << " in the report";
     return false;
   }
-  return m[1] == "true";
+  return *v;
 }
 std::string text(const std::string& json, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *\"([^\"]*)\""))) return "";
-  return m[1];
+  return kart::test::json_text(json, key).value_or("");
 }
 std::vector<double> list(const std::string& json, const std::string& key) {
   std::smatch m;
@@ -66,7 +59,7 @@ RunResult drive(const std::string& name, std::vector<std::string> extra, int dom
                                    "--plot", dir + "/lap.png", "--domain", std::to_string(domain), "--timeout-s", "900"};
   argv.insert(argv.end(), extra.begin(), extra.end());
   const auto r = kart::test::run(argv, 1000s);
-  return RunResult{r.exit_code, read_file(dir + "/report.json"), r.err};
+  return RunResult{r.exit_code, kart::test::read_file(dir + "/report.json"), r.err};
 }
 
 class Laps : public ::testing::Test {
@@ -202,7 +195,7 @@ TEST_F(Laps, RealTimeLapAfterTheOperatorArmsTheKart) {
   const auto code = up.wait(300s);
   ASSERT_TRUE(code.has_value());
   EXPECT_EQ(*code, 0) << up.err_text();
-  const std::string report = read_file(dir + "/report.json");
+  const std::string report = kart::test::read_file(dir + "/report.json");
   EXPECT_EQ(text(report, "result"), "completed") << report;
   EXPECT_EQ(number(report, "cone_hits"), 0) << report;
   EXPECT_FALSE(boolean(report, "lockstep"));

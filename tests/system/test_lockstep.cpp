@@ -19,10 +19,8 @@
 #include <chrono>
 #include <cstdint>
 #include <deque>
-#include <fstream>
 #include <regex>
 #include <span>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -35,6 +33,7 @@
 #include "kart/lidar/params.hpp"
 #include "kart/lidar/revolution.hpp"
 #include "process.hpp"
+#include "report.hpp"
 
 namespace {
 
@@ -64,26 +63,6 @@ struct UdpSocket {
   }
 };
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-/// A number from the report: "key": value (the first match after `after`, if given).
-double report_number(const std::string& json, const std::string& key, const std::string& after = "") {
-  std::size_t from = 0;
-  if (!after.empty()) {
-    from = json.find("\"" + after + "\"");
-    if (from == std::string::npos) return -1;
-  }
-  const std::regex re("\"" + key + "\"\\s*:\\s*(-?[0-9.eE+-]+)");
-  std::smatch m;
-  const std::string tail = json.substr(from);
-  if (!std::regex_search(tail, m, re)) return -1;
-  return std::stod(m[1]);
-}
 
 TEST(LockstepWithALateStack, EveryCommandIsTakenForTheRevolutionItAnswers) {
   if (kart::test::kart_bin().empty()) GTEST_SKIP() << "KART_BIN is not set";
@@ -158,9 +137,11 @@ TEST(LockstepWithALateStack, EveryCommandIsTakenForTheRevolutionItAnswers) {
   ASSERT_EQ(*code, 4) << sim.err_text();
   ASSERT_GE(revolutions, 60u) << "the stand-in cut fewer revolutions than 8 s of simulated time hold";
 
-  const std::string json = read_file(report);
-  const double p50 = report_number(json, "p50", "latency_ms");
-  const double dropped = report_number(json, "frames_dropped");
+  const std::string json = kart::test::read_file(report);
+  const auto latency_p50 = kart::test::json_number(json, "p50");  // the report's only p50: latency_ms
+  const auto frames_dropped = kart::test::json_number(json, "frames_dropped");
+  ASSERT_TRUE(latency_p50 && frames_dropped) << json;
+  const double p50 = *latency_p50, dropped = *frames_dropped;
   std::printf("stand-in answered %u revolutions; simulator: latency p50 %.3f ms, %.0f frames dropped\n", revolutions,
               p50, dropped);
   // Each revolution's own answer comes kAnswerNs after its last packet; an answer already queued (one revolution

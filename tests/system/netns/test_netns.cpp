@@ -28,6 +28,7 @@
 #include <thread>
 
 #include "process.hpp"
+#include "report.hpp"
 
 namespace {
 using namespace std::chrono_literals;
@@ -40,25 +41,17 @@ constexpr int kDomainMulticast = 50, kDomainServer = 51, kDomainLinkCut = 52, kD
 // PointCloud2 point: x, y, z, intensity (float32), ring (uint16, padded), time (float32): see convert.cpp.
 constexpr double kPointStepBytes = 24.0;
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 double number(const std::string& json, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *(-?[0-9.eE+-]+)"))) {
+  const auto v = kart::test::json_number(json, key);
+  if (!v) {
     ADD_FAILURE() << "no " << key << " in the report:\n" << json;
     return std::nan("");
   }
-  return std::stod(m[1]);
+  return *v;
 }
 std::string text(const std::string& json, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *\"([^\"]*)\""))) return "";
-  return m[1];
+  return kart::test::json_text(json, key).value_or("");
 }
 // "latency_ms": {"p50": 1.2, "p99": 3.4, ...}
 double latency(const std::string& json, const std::string& which) {
@@ -397,7 +390,7 @@ LapOverTheVeth lockstep_lap(const NetnsPair& net, const Deployment& d, const std
   std::tie(r.clouds, r.cloud_points) = clouds_published(*stack.driver);
   for (const auto& l : stack.driver->err_lines())
     if (l.find("kart_driver: profile") != std::string::npos) r.driver_dds = l;
-  r.report = read_file(dir + "/report.json");
+  r.report = kart::test::read_file(dir + "/report.json");
   return r;
 }
 
@@ -441,7 +434,7 @@ TEST_F(TwoHosts, LockstepLapWithMulticastDiscoveryCarriesTheCloudsOverTheVeth) {
                                     "600"},
                                    660s);
   ASSERT_EQ(one.exit_code, 0) << one.err;
-  const std::string single = read_file(dir + "/report.json");
+  const std::string single = kart::test::read_file(dir + "/report.json");
   EXPECT_EQ(text(single, "result"), "completed") << single;
   std::printf("sensor-to-command latency (lockstep lap): one host p50 %.2f ms, p99 %.2f ms; two hosts over the veth "
               "(multi_host.xml) p50 %.2f ms, p99 %.2f ms\n",
@@ -457,7 +450,7 @@ TEST_F(TwoHosts, LockstepLapThroughADiscoveryServer) {
   // why a server on all interfaces cannot answer the clients on its own host). `fastdds discovery -x FILE` runs
   // this same program through a Python wrapper, which would outlive a signal sent to it.
   const std::string port = "11811";
-  std::string xml = read_file(kart::test::profiles_dir() + "/dds/discovery_server.xml");
+  std::string xml = kart::test::read_file(kart::test::profiles_dir() + "/dds/discovery_server.xml");
   ASSERT_FALSE(xml.empty());
   for (const auto& [from, to] : {std::pair<std::string, std::string>{"@KART_INTERFACE_ADDRESS@", net.address(kKartHost)},
                                  {"@KART_DISCOVERY_SERVER_PORT@", port}})
@@ -678,7 +671,7 @@ TEST_F(TwoHosts, LinkCutMidLapStopsTheKartAndItDrivesOnAfterTheLinkReturnsAndThe
   // It drove on: 20 m more after the re-arm, and no cone was hit at any time.
   EXPECT_GE(rows.back().distance_m, rows[i_still].distance_m + 20.0);
   EXPECT_EQ(rows.back().cone_hits, 0);
-  const std::string report = read_file(report_path);
+  const std::string report = kart::test::read_file(report_path);
   EXPECT_EQ(number(report, "cone_hits"), 0) << report;
   for (const auto& t : early_trips) std::printf("the watchdog tripped while driving, not for the cut (then re-armed), %s\n", t.c_str());
   std::printf("link cut at %.1f m, %.2f m/s: watchdog tripped %.3f s after the cut (driver's log), the kart got the "

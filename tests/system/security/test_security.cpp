@@ -30,25 +30,20 @@
 #include "kart/common/clock.hpp"
 #include "kart/common/vehicle.hpp"
 #include "process.hpp"
+#include "report.hpp"
 
 namespace {
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 double number(const std::string& json, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *(-?[0-9.eE+-]+)"))) {
+  const auto v = kart::test::json_number(json, key);
+  if (!v) {
     ADD_FAILURE() << "no " << key << " in:\n" << json;
     return -1;
   }
-  return std::stod(m[1]);
+  return *v;
 }
 
 bool have_openssl() { return kart::test::run({"sh", "-c", "command -v openssl"}, 10s).exit_code == 0; }
@@ -259,7 +254,7 @@ TEST_F(Security, SecureLockstepRunDrivesAndPlainParticipantsSeeNothing) {
   EXPECT_GE(count(tools.out_lines(), "\"event\":\"received\""), 100) << tools.err_text();
   // ...the plain participant did not even discover it.
   EXPECT_EQ(count(plain.out_lines(), "\"event\""), 0) << "a participant without security saw the commands";
-  const std::string report = read_file(out + "/report.json");
+  const std::string report = kart::test::read_file(out + "/report.json");
   EXPECT_GE(number(report, "frames"), 140) << "15 s at 10 Hz, every revolution answered by a command frame";
   EXPECT_LE(number(report, "frames_dropped"), 2);
   EXPECT_EQ(number(report, "cone_hits"), 0) << report;
@@ -310,7 +305,7 @@ TEST_F(Security, AuthenticatedIntruderCannotWriteCommandsAndDoesNotMoveTheKart) 
   for (const char* f : {"identity_ca.pem", "intruder/cert.pem", "intruder/key.pem"})
     fs::copy_file(dir() + "/" + f, forged + "/" + f, fs::copy_options::overwrite_existing);
   // The forged set's planner permissions, re-granted to the intruder's subject and signed by the forged CA.
-  std::string perms = read_file(forged + "/planner/permissions.xml");
+  std::string perms = kart::test::read_file(forged + "/planner/permissions.xml");
   perms = std::regex_replace(perms, std::regex("CN=planner"), "CN=intruder");
   std::ofstream(forged + "/intruder/permissions.xml") << perms;
   const auto signed_ =
