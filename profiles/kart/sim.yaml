@@ -19,8 +19,7 @@ sim:
     height_m: 0.0
     slope_x_deg: 0.0
     slope_y_deg: 0.0
-  lap:
-    cone_radius_m: 0.15
+  lap:                          # a cone is touched where the simulated cone stands: its body and base plate
     off_track_tolerance_m: 0.5
   generator:
     length_m: 434.2

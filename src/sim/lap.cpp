@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "kart/common/log.hpp"
 
@@ -20,7 +21,8 @@ LapEvaluator::LapEvaluator(const Track& track, const VehicleParams& vehicle, Lap
     max_y = std::max(max_y, c.y_m);
   }
   // Buckets large enough that the footprint touches at most a 3x3 neighbourhood... or a few more.
-  bucket_m_ = std::max(2.0, std::hypot(vehicle_.length_m, vehicle_.width_m) / 2.0 + params_.cone_radius_m);
+  const double cone_extent_m = std::max(params_.cone_radius_m, params_.cone_plate_half_width_m * std::sqrt(2.0));
+  bucket_m_ = std::max(2.0, std::hypot(vehicle_.length_m, vehicle_.width_m) / 2.0 + cone_extent_m);
   buckets_x_ = static_cast<int>((max_x - min_x_m_) / bucket_m_) + 1;
   buckets_y_ = static_cast<int>((max_y - min_y_m_) / bucket_m_) + 1;
   buckets_.resize(static_cast<std::size_t>(buckets_x_) * buckets_y_);
@@ -37,31 +39,94 @@ Point2 LapEvaluator::footprint_centre(const Pose2& T_map_base) const {
           T_map_base.y_m + ahead_m * std::sin(T_map_base.yaw_rad)};
 }
 
+bool LapEvaluator::touches(const Pose2& T_map_base, double cone_x_m, double cone_y_m) const {
+  const double cy = std::cos(T_map_base.yaw_rad), sy = std::sin(T_map_base.yaw_rad);
+  const double x_min = -vehicle_.rear_overhang_m, x_max = vehicle_.length_m - vehicle_.rear_overhang_m;
+  const double y_half = vehicle_.width_m / 2.0;
+  const double dx = cone_x_m - T_map_base.x_m, dy = cone_y_m - T_map_base.y_m;
+  // The body: a circle against the outline, in the base frame (distance from the cone's centre to the rectangle).
+  const double px = cy * dx + sy * dy;
+  const double py = -sy * dx + cy * dy;
+  const double qx = std::max({x_min - px, 0.0, px - x_max});
+  const double qy = std::max({-y_half - py, 0.0, py - y_half});
+  if (qx * qx + qy * qy <= params_.cone_radius_m * params_.cone_radius_m) return true;
+  const double h = params_.cone_plate_half_width_m;
+  if (h <= 0.0) return false;
+  // The plate: a square aligned with the map against the outline, a rectangle turned by the yaw. Two rectangles
+  // overlap unless one of their four edge directions separates them.
+  const double a = 0.5 * (x_max - x_min), b = y_half;            // the outline's half extents along x and y of base
+  const double cx = T_map_base.x_m + cy * (x_min + a), cyy = T_map_base.y_m + sy * (x_min + a);  // its centre
+  const double ex = cone_x_m - cx, ey = cone_y_m - cyy;
+  const double acy = std::abs(cy), asy = std::abs(sy);
+  if (std::abs(ex * cy + ey * sy) > a + h * (acy + asy)) return false;   // the kart's forward axis
+  if (std::abs(-ex * sy + ey * cy) > b + h * (asy + acy)) return false;  // the kart's left axis
+  if (std::abs(ex) > h + a * acy + b * asy) return false;                 // the map's x axis
+  if (std::abs(ey) > h + a * asy + b * acy) return false;                 // the map's y axis
+  return true;
+}
+
+namespace {
+double point_segment_m(double px, double py, double ax, double ay, double bx, double by) {
+  const double dx = bx - ax, dy = by - ay, l2 = dx * dx + dy * dy;
+  const double t = l2 > 0.0 ? std::clamp(((px - ax) * dx + (py - ay) * dy) / l2, 0.0, 1.0) : 0.0;
+  return std::hypot(px - (ax + t * dx), py - (ay + t * dy));
+}
+}  // namespace
+
+double LapEvaluator::clearance_m(const Pose2& T_map_base, double cone_x_m, double cone_y_m) const {
+  if (touches(T_map_base, cone_x_m, cone_y_m)) return 0.0;
+  const double cy = std::cos(T_map_base.yaw_rad), sy = std::sin(T_map_base.yaw_rad);
+  const double x_min = -vehicle_.rear_overhang_m, x_max = vehicle_.length_m - vehicle_.rear_overhang_m;
+  const double y_half = vehicle_.width_m / 2.0;
+  // The outline's corners in the map, counter-clockwise.
+  double kx[4], ky[4];
+  const double bx[4] = {x_min, x_max, x_max, x_min}, by[4] = {-y_half, -y_half, y_half, y_half};
+  for (int i = 0; i < 4; ++i) {
+    kx[i] = T_map_base.x_m + cy * bx[i] - sy * by[i];
+    ky[i] = T_map_base.y_m + sy * bx[i] + cy * by[i];
+  }
+  // The body: the distance from the cone's centre to the outline, less the radius.
+  double body = 1e300;
+  for (int i = 0; i < 4; ++i)
+    body = std::min(body, point_segment_m(cone_x_m, cone_y_m, kx[i], ky[i], kx[(i + 1) % 4], ky[(i + 1) % 4]));
+  double gap = std::max(0.0, body - params_.cone_radius_m);
+  const double h = params_.cone_plate_half_width_m;
+  if (h > 0.0) {
+    // Two convex outlines apart: the nearest pair is a corner of one and an edge of the other.
+    const double px[4] = {cone_x_m - h, cone_x_m + h, cone_x_m + h, cone_x_m - h};
+    const double py[4] = {cone_y_m - h, cone_y_m - h, cone_y_m + h, cone_y_m + h};
+    for (int i = 0; i < 4; ++i) {
+      const int j = (i + 1) % 4;
+      for (int k = 0; k < 4; ++k) {
+        gap = std::min(gap, point_segment_m(kx[k], ky[k], px[i], py[i], px[j], py[j]));
+        gap = std::min(gap, point_segment_m(px[k], py[k], kx[i], ky[i], kx[j], ky[j]));
+      }
+    }
+  }
+  return gap;
+}
+
+double LapEvaluator::final_cone_clearance_m() const {
+  double gap = std::numeric_limits<double>::infinity();
+  if (!have_last_) return gap;
+  for (const Cone& c : track_.cones) gap = std::min(gap, clearance_m(summary_.final_pose, c.x_m, c.y_m));
+  return gap;
+}
+
 void LapEvaluator::check_cones(const Pose2& T_map_base) {
   if (buckets_.empty()) return;
   const Point2 c = footprint_centre(T_map_base);
   const int bx = static_cast<int>(std::floor((c.x_m - min_x_m_) / bucket_m_));
   const int by = static_cast<int>(std::floor((c.y_m - min_y_m_) / bucket_m_));
-  const double cy = std::cos(T_map_base.yaw_rad), sy = std::sin(T_map_base.yaw_rad);
-  const double x_min = -vehicle_.rear_overhang_m, x_max = vehicle_.length_m - vehicle_.rear_overhang_m;
-  const double y_half = vehicle_.width_m / 2.0;
-  const double r2 = params_.cone_radius_m * params_.cone_radius_m;
   for (int j = by - 1; j <= by + 1; ++j) {
     if (j < 0 || j >= buckets_y_) continue;
     for (int i = bx - 1; i <= bx + 1; ++i) {
       if (i < 0 || i >= buckets_x_) continue;
       for (std::size_t k : buckets_[static_cast<std::size_t>(j) * buckets_x_ + i]) {
-        if (cone_hit_[k]) continue;
-        const double dx = track_.cones[k].x_m - T_map_base.x_m, dy = track_.cones[k].y_m - T_map_base.y_m;
-        const double px = cy * dx + sy * dy;  // cone in the base frame
-        const double py = -sy * dx + cy * dy;
-        const double qx = std::max({x_min - px, 0.0, px - x_max});
-        const double qy = std::max({-y_half - py, 0.0, py - y_half});
-        if (qx * qx + qy * qy <= r2) {
-          cone_hit_[k] = 1;
-          ++summary_.cone_hits;
-          summary_.hit_cones.push_back(k);
-        }
+        if (cone_hit_[k] || !touches(T_map_base, track_.cones[k].x_m, track_.cones[k].y_m)) continue;
+        cone_hit_[k] = 1;
+        ++summary_.cone_hits;
+        summary_.hit_cones.push_back(k);
       }
     }
   }
@@ -135,6 +200,8 @@ void LapEvaluator::add(double t_s, const Pose2& T_map_base, double speed_mps, do
     summary_.max_off_track_m = std::max(summary_.max_off_track_m, excess);
   }
 
+  summary_.final_pose = T_map_base;
+  summary_.final_cross_track_m = e;
   check_cones(T_map_base);
   summary_.stopped = std::abs(speed_mps) < params_.standstill_speed_mps;
 

@@ -48,6 +48,8 @@ void fill_from_summary(RunReport& r, const Track& track, const LapSummary& s) {
   r.cross_track_rms_m = s.cross_track_rms_m;
   r.cross_track_max_m = s.cross_track_max_m;
   r.distance_m = s.distance_m;
+  r.final_pose = s.final_pose;
+  r.final_cross_track_m = s.final_cross_track_m;
   if (r.track.empty()) r.track = track.name;
 }
 
@@ -104,6 +106,10 @@ std::string to_json(const RunReport& r) {
   field("cross_track_rms_m", number(r.cross_track_rms_m));
   field("cross_track_max_m", number(r.cross_track_max_m));
   field("distance_m", number(r.distance_m));
+  field("final_pose", "{\"x_m\": " + number(r.final_pose.x_m) + ", \"y_m\": " + number(r.final_pose.y_m) +
+                         ", \"yaw_rad\": " + number(r.final_pose.yaw_rad) + "}");
+  field("final_cross_track_m", number(r.final_cross_track_m));
+  field("final_cone_clearance_m", number(r.final_cone_clearance_m));
   field("sim_time_s", number(r.sim_time_s));
   field("wall_time_s", number(r.wall_time_s));
   field("latency_ms", "{\"p50\": " + number(r.latency.p50_ms) + ", \"p99\": " + number(r.latency.p99_ms) +
@@ -121,6 +127,22 @@ void write_report_json(const RunReport& report, const std::string& path) {
   out << to_json(report);
   out.flush();
   if (!out) throw std::runtime_error(path + ": cannot write the report");
+}
+
+RunExit run_exit(const RunReport& r) {
+  if (r.off_track) return RunExit::off_track;
+  if (r.cone_hits > 0) return RunExit::cone_hits;
+  if (r.result == "completed" || r.result == "reached the end of the open track") return RunExit::ok;
+  if (r.result == "stopped") return RunExit::stopped;
+  if (r.result == "sim time limit" || r.result == "wall-clock limit") return RunExit::limit;
+  return RunExit::error;
+}
+
+const char* run_exit_help() {
+  return "Exit codes: 0 every lap completed (or the open track's end reached) with no cone hit and never off track;\n"
+         "  1 error (bad input, a participant died, the kart never armed, interrupted); 2 wrong command line;\n"
+         "  3 the kart stopped before finishing; 4 the simulated-time or wall-clock limit ended the run;\n"
+         "  5 the kart left the track; 6 the kart touched a cone (and never left the track).";
 }
 
 }  // namespace kart::sim

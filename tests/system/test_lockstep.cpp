@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cstdint>
 #include <deque>
+#include <fstream>
 #include <regex>
 #include <span>
 #include <string>
@@ -158,4 +159,89 @@ TEST(LockstepWithALateStack, EveryCommandIsTakenForTheRevolutionItAnswers) {
   EXPECT_GE(std::stoi(m[1]), 1) << "the answer after 1.3 s was not recognised as late: " << *summary;
 }
 
+
+// --- exit codes: the simulator's verdict on a run the stand-in drives blind --------------------------------------
+
+/// A straight corridor 6 m wide and 60 m long, cones every 3 m on both sides, the kart starting at (0, start_y).
+std::string corridor(const std::string& dir, double start_y_m) {
+  const std::string path = dir + "/corridor.csv";
+  std::ofstream out(path);
+  out << "tag,x,y,direction,x_variance,y_variance,xy_covariance\n";
+  out << "car_start,0," << start_y_m << ",0,0,0,0\n";
+  for (int x = -6; x <= 60; x += 3) out << "blue," << x << ",3,0,0,0,0\nyellow," << x << ",-3,0,0,0,0\n";
+  return path;
+}
+
+/// Runs `kart sim --lockstep` on `track` with a stand-in stack that answers every revolution at once with the same
+/// command; returns the simulator's exit code (-1 when it did not end) and its report.
+std::pair<int, std::string> drive_blind(const std::string& dir, const std::string& track, double speed_mps,
+                                        double steering_rad, int domain) {
+  const std::string cfg = kart::test::profiles_dir() + "/kart";
+  UdpSocket lidar;
+  std::uint16_t sim_can_port = 0;
+  {
+    UdpSocket probe;
+    sim_can_port = probe.port;
+  }
+  auto bus = kart::can::open_bus("udp://127.0.0.1:" + std::to_string(sim_can_port) + "?listen=127.0.0.1:0");
+  const kart::VehicleParams vehicle = kart::load_vehicle_file(cfg + "/vehicle.yaml");
+  auto codec = kart::can::make_codec(vehicle, kart::test::profiles_dir() + "/can/kart.dbc");
+  kart::lidar::RevolutionBuilder builder(kart::lidar::load_lidar_file(cfg + "/lidar.yaml"));
+  const std::string report = dir + "/report.json";
+  Process sim({kart::test::kart_bin(), "sim", "--lockstep", "--track", track, "--vehicle", cfg + "/vehicle.yaml",
+               "--lidar-config", cfg + "/lidar.yaml", "--can-config", cfg + "/can.yaml", "--lidar-to",
+               "127.0.0.1:" + std::to_string(lidar.port), "--can-bind", "127.0.0.1:" + std::to_string(sim_can_port),
+               "--laps", "1", "--max-sim-time-s", "30", "--timeout-s", "120", "--no-auto-arm", "--report", report,
+               "--domain", std::to_string(domain)});
+  std::vector<std::uint8_t> buffer(2048);
+  kart::PointCloud cloud;
+  std::uint32_t revolutions = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 110s;
+  while (sim.running() && std::chrono::steady_clock::now() < deadline) {
+    while (bus->receive(std::chrono::nanoseconds(0))) {
+    }
+    pollfd pfd{lidar.fd, POLLIN, 0};
+    if (::poll(&pfd, 1, 20) <= 0) continue;
+    for (;;) {
+      const ssize_t n = ::recv(lidar.fd, buffer.data(), buffer.size(), MSG_DONTWAIT);
+      if (n <= 0) break;
+      if (!builder.add_packet(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)),
+                              kart::clock::mono_ns(), cloud))
+        continue;
+      ++revolutions;
+      kart::can::DriveCommand cmd;
+      cmd.mode = kart::can::DriveMode::autonomous;
+      cmd.speed_mps = speed_mps;
+      cmd.steering_rad = steering_rad;
+      cmd.source_seq = static_cast<std::uint8_t>(revolutions & 0xFF);
+      for (const auto& f : codec->encode_command(cmd)) bus->send(f);
+    }
+  }
+  const auto code = sim.wait(30s);
+  return {code.value_or(-1), kart::test::read_file(report)};
+}
+
+// A kart that runs along the left boundary close enough to touch its cones, but never leaves the corridor,
+// reaches the end of the open track: exit 6, cone hits.
+TEST(SimExitCodes, ConesTouchedOnTheWayToTheEndGiveSix) {
+  if (kart::test::kart_bin().empty()) GTEST_SKIP() << "KART_BIN is not set";
+  const std::string dir = kart::test::temp_dir("exit_cones");
+  // Its centre 0.7 m from the cones' line: its side (0.6 m) runs over the 0.19 m plates, its centre stays inside.
+  const auto [code, report] = drive_blind(dir, corridor(dir, 2.3), 4.0, 0.0, 66);
+  EXPECT_EQ(code, 6) << report;
+  EXPECT_GT(kart::test::json_number(report, "cone_hits").value_or(0), 0) << report;
+  EXPECT_FALSE(kart::test::json_bool(report, "off_track").value_or(true)) << report;
+  EXPECT_EQ(kart::test::json_text(report, "result").value_or(""), "reached the end of the open track") << report;
+}
+
+// A kart that turns out of the corridor: exit 5, off track (whatever it touched on the way).
+TEST(SimExitCodes, LeavingTheTrackGivesFive) {
+  if (kart::test::kart_bin().empty()) GTEST_SKIP() << "KART_BIN is not set";
+  const std::string dir = kart::test::temp_dir("exit_off");
+  const auto [code, report] = drive_blind(dir, corridor(dir, 0.0), 3.0, 0.3, 67);
+  EXPECT_EQ(code, 5) << report;
+  EXPECT_TRUE(kart::test::json_bool(report, "off_track").value_or(false)) << report;
+}
+
 }  // namespace
+

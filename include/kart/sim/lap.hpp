@@ -12,7 +12,11 @@
 namespace kart::sim {
 
 struct LapEvalParams {
-  double cone_radius_m = 0.15;          ///< radius of a cone's base (a 228 mm FS cone, a bit of margin)
+  /// A cone's footprint on the ground: its body's radius at the ground and, for cones that stand on one, a square
+  /// base plate (half its side; 0: none) aligned with the map, as the simulated cone is (sim::ConeShape). The kart
+  /// touches the cone when its outline touches either. The defaults are the 0.7 m kart cone on its 0.38 m plate.
+  double cone_radius_m = 0.15;
+  double cone_plate_half_width_m = 0.19;
   double off_track_tolerance_m = 0.5;   ///< the kart's centre may pass a boundary by this much (m)
   double lap_fraction = 0.8;            ///< share of the length to drive before a start-line crossing counts
   double standstill_speed_mps = 0.05;   ///< |speed| below this at the end: stopped
@@ -43,6 +47,8 @@ struct LapSummary {
   double cross_track_max_m = 0.0;    ///< largest |cross-track error|
   bool stopped = false;              ///< at a standstill at the last sample
   double progress_m = 0.0;           ///< net progress along the centreline from the start
+  Pose2 final_pose;                  ///< T_map_base at the last sample
+  double final_cross_track_m = 0.0;  ///< signed cross-track error (left +) at the last sample
   std::vector<PathSample> path;
 };
 
@@ -56,12 +62,19 @@ class LapEvaluator {
   void add(double t_s, const Pose2& T_map_base, double speed_mps, double steering_rad);
 
   const LapSummary& summary() const { return summary_; }
+  /// m. Gap between the kart's outline at the last sample and the nearest cone's footprint (body or plate);
+  /// 0 when touching, infinity without cones or samples.
+  double final_cone_clearance_m() const;
+  /// m. Gap between the kart's outline at T_map_base and the footprint of the cone at (x, y); 0 when touching.
+  double clearance_m(const Pose2& T_map_base, double cone_x_m, double cone_y_m) const;
   std::size_t dropped_samples() const { return dropped_; }
   /// Centre of the footprint for a base pose.
   Point2 footprint_centre(const Pose2& T_map_base) const;
 
  private:
   void check_cones(const Pose2& T_map_base);
+  /// Whether the kart's outline at T_map_base touches the footprint of the cone at (x, y).
+  bool touches(const Pose2& T_map_base, double cone_x_m, double cone_y_m) const;
 
   const Track& track_;
   VehicleParams vehicle_;

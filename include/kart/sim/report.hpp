@@ -32,6 +32,9 @@ struct RunReport {
   double cross_track_rms_m = 0.0;
   double cross_track_max_m = 0.0;
   double distance_m = 0.0;
+  Pose2 final_pose;                  ///< T_map_base where the run ended
+  double final_cross_track_m = 0.0;  ///< signed cross-track error there (left +)
+  double final_cone_clearance_m = 0.0;  ///< gap from the kart's outline to the nearest cone's footprint there
   double sim_time_s = 0.0;
   double wall_time_s = 0.0;
   LatencyStats latency;
@@ -47,6 +50,21 @@ void fill_from_summary(RunReport& report, const Track& track, const LapSummary& 
 std::string to_json(const RunReport& report);
 /// Writes to_json() to a file; throws std::runtime_error when it cannot.
 void write_report_json(const RunReport& report, const std::string& path);
+
+/// The exit codes of `kart sim` and `kart up --sim`: a script can trust 0 to mean a clean run.
+enum class RunExit : int {
+  ok = 0,            ///< every lap asked for completed (or the open track's end reached), no cone hit, never off track
+  error = 1,         ///< bad input, a participant died, the stack never armed the kart, interrupted
+  usage = 2,         ///< the command line was wrong (CLI11)
+  stopped = 3,       ///< the kart came to a standstill before finishing (a dead end, a stop it could not resume from)
+  limit = 4,         ///< the simulated-time or wall-clock limit ended the run before it finished
+  off_track = 5,     ///< the kart left the track at some point (whatever else happened)
+  cone_hits = 6,     ///< the kart touched at least one cone, never off track (whatever else happened)
+};
+/// The exit code of a run: off track, then cone hits, then the result (completed, stopped, limit, other).
+RunExit run_exit(const RunReport& report);
+/// The exit codes as lines for --help.
+const char* run_exit_help();
 
 /// JSON string literal with quotes, escaping quotes, backslashes and control characters.
 std::string json_quote(const std::string& text);

@@ -97,7 +97,6 @@ SimConfig load_sim_config(const std::string& path) {
   }
   if (r.has("lap")) {
     auto l = r.child("lap");
-    l.get("cone_radius_m", s.lap.cone_radius_m);
     l.get("off_track_tolerance_m", s.lap.off_track_tolerance_m);
     l.get("lap_fraction", s.lap.lap_fraction);
     l.finish();
@@ -272,10 +271,11 @@ int run(const Options& o) {
               report.frames_dropped, report.sim_time_s, report.wall_time_s);
   std::fflush(stdout);
   (void)state_reader;
-  if (report.result == "completed" || report.result == "stopped" || report.result == "reached the end of the open track")
-    return 0;
-  if (report.result == "sim time limit" || report.result == "wall-clock limit") return 4;
-  return 1;
+  const sim::RunExit code = sim::run_exit(report);
+  if (code != sim::RunExit::ok)
+    std::fprintf(stderr, "kart sim: exit %d (%s%s%s)\n", static_cast<int>(code), report.result.c_str(),
+                 report.off_track ? ", off track" : "", report.cone_hits > 0 ? ", cone hits" : "");
+  return static_cast<int>(code);
 }
 
 }  // namespace
@@ -308,5 +308,6 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       sub.add_option("--trace", o->trace,
                      "write the kart's state every 10 ms of sim time to this CSV (wall clock, pose, speed, command)");
       kart::dds::add_dds_options(sub, o->dds);
+      sub.footer(kart::sim::run_exit_help());
       return [o]() -> int { return kart::simulation::run(*o); };
     }});

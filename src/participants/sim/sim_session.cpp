@@ -47,7 +47,15 @@ Session::Session(const SessionParams& params, const VehicleParams& vehicle, cons
         lp.initial_azimuth_deg = std::fmod(cut_azimuth_deg + 0.05, 360.0);
         return lp;
       }(), vehicle.T_base_lidar),
-      eval_(track_, vehicle, params.lap) {
+      eval_(track_, vehicle, [&] {
+        // A cone is touched where the simulated cone stands: its body and its base plate, as the LiDAR sees them.
+        sim::LapEvalParams lap = params.lap;
+        const sim::ConeShape shape = params.use_tall_cones ? sim::ConeShape::kart_tall(0.0, 0.0)
+                                                           : sim::ConeShape::fs_small(0.0, 0.0);
+        lap.cone_radius_m = shape.base_radius_m;
+        lap.cone_plate_half_width_m = shape.plate_half_width_m;
+        return lap;
+      }()) {
   lidar_.set_ground(p_.ground);
   const auto shapes = cone_shapes(track_, p_.use_tall_cones);
   lidar_.set_cones(shapes);
@@ -317,6 +325,7 @@ sim::RunReport Session::run(const std::function<bool()>& stop,
 
   sim::RunReport r;
   sim::fill_from_summary(r, track_, eval_.summary());
+  r.final_cone_clearance_m = eval_.final_cone_clearance_m();
   r.lockstep = p_.lockstep;
   r.laps_requested = p_.laps;
   r.sim_time_s = model_.time_s();

@@ -108,6 +108,53 @@ TEST(LapEvaluatorTest, PassingBesideAConeIsNotAHit) {
   EXPECT_EQ(std::count(eval.summary().hit_cones.begin(), eval.summary().hit_cones.end(), std::size_t{10}), 0);
 }
 
+// A kart cone stands on a 0.38 m square plate: the kart's side 0.17 m from the cone's centre clears the body
+// (0.15 m) but runs over the plate, and that is a touch. Without the plate (a cone without one) it is not.
+TEST(LapEvaluatorTest, RunningOverAConesBasePlateIsAHit) {
+  const Track t = builtin_track();
+  kart::VehicleParams v;
+  const Cone cone = t.cones[10];
+  for (const double plate_m : {0.19, 0.0}) {
+    LapEvalParams params;
+    params.cone_radius_m = 0.15;
+    params.cone_plate_half_width_m = plate_m;
+    LapEvaluator eval(t, v, params);
+    const double side_m = v.width_m / 2 + 0.17;
+    double time = 0.0;
+    for (double d = -5.0; d <= 5.0; d += 0.05, time += 0.01)
+      eval.add(time, {cone.x_m + d, cone.y_m - side_m, 0.0}, 5.0, 0.0);
+    EXPECT_EQ(std::count(eval.summary().hit_cones.begin(), eval.summary().hit_cones.end(), std::size_t{10}),
+              plate_m > 0.0 ? 1 : 0)
+        << "plate half width " << plate_m;
+  }
+}
+
+// The plate is square in the map while the kart is turned: its corner reaches further than its side. A kart
+// heading 45 degrees whose outline's corner stops 0.22 m from the cone's centre, on the diagonal, touches the plate's
+// corner (0.27 m out) but not its side (0.19 m), nor the body.
+TEST(LapEvaluatorTest, APlatesCornerCountsWhenTheKartIsTurned) {
+  const Track t = builtin_track();
+  kart::VehicleParams v;
+  const Cone cone = t.cones[10];
+  auto touched = [&](double corner_gap_m) {
+    LapEvalParams params;
+    params.cone_radius_m = 0.15;
+    params.cone_plate_half_width_m = 0.19;
+    LapEvaluator eval(t, v, params);
+    // Kart heading +45 deg, its front-left corner towards the cone along the map's (-1, -1) diagonal from it.
+    const double yaw = M_PI / 4, cy = std::cos(yaw), sy = std::sin(yaw);
+    const double fx = v.length_m - v.rear_overhang_m, fy = v.width_m / 2;  // the front-left corner in base
+    const double corner_x = cone.x_m - corner_gap_m / std::sqrt(2.0), corner_y = cone.y_m - corner_gap_m / std::sqrt(2.0);
+    // The corner sits on the diagonal only if the kart is turned so; with yaw 45 the front-left corner in the
+    // map is base + R (fx, fy): put the base so that the corner is where asked.
+    const double bx = corner_x - (cy * fx - sy * fy), by = corner_y - (sy * fx + cy * fy);
+    eval.add(0.0, {bx, by, yaw}, 0.0, 0.0);
+    return eval.summary().cone_hits > 0;
+  };
+  EXPECT_TRUE(touched(0.20));   // inside the plate's corner (0.269 m)
+  EXPECT_FALSE(touched(0.30));  // clear of it
+}
+
 TEST(LapEvaluatorTest, BadSamplesAreDroppedAndCounted) {
   const Track t = builtin_track();
   LapEvaluator eval(t, kart::VehicleParams{});
@@ -201,4 +248,51 @@ TEST(ReportTest, FillFromSummaryCopiesTheLapResults) {
   EXPECT_TRUE(r.off_track);
   EXPECT_EQ(r.distance_m, 12.5);
   EXPECT_EQ(r.lap_times_s.size(), 3u);
+}
+
+TEST(ReportTest, ExitCodeIsZeroOnlyForACleanFinish) {
+  RunReport r;
+  r.result = "completed";
+  EXPECT_EQ(run_exit(r), RunExit::ok);
+  r.result = "reached the end of the open track";
+  EXPECT_EQ(run_exit(r), RunExit::ok);
+  r.result = "stopped";
+  EXPECT_EQ(run_exit(r), RunExit::stopped);
+  r.result = "sim time limit";
+  EXPECT_EQ(run_exit(r), RunExit::limit);
+  r.result = "wall-clock limit";
+  EXPECT_EQ(run_exit(r), RunExit::limit);
+  r.result = "the stack never armed the kart";
+  EXPECT_EQ(run_exit(r), RunExit::error);
+  r.result = "interrupted";
+  EXPECT_EQ(run_exit(r), RunExit::error);
+  // A completed lap that touched a cone is no clean run; leaving the track outranks everything.
+  r.result = "completed";
+  r.cone_hits = 2;
+  EXPECT_EQ(run_exit(r), RunExit::cone_hits);
+  r.off_track = true;
+  EXPECT_EQ(run_exit(r), RunExit::off_track);
+  r.result = "stopped";
+  EXPECT_EQ(run_exit(r), RunExit::off_track);
+  // The codes are distinct, and --help names each.
+  const std::string help = run_exit_help();
+  for (int code : {0, 1, 2, 3, 4, 5, 6}) EXPECT_NE(help.find(std::to_string(code) + " "), std::string::npos) << code;
+}
+
+TEST(LapEvaluatorTest, FinalClearanceIsTheGapToTheNearestConesFootprint) {
+  const Track t = builtin_track();
+  kart::VehicleParams v;
+  LapEvalParams params;
+  params.cone_radius_m = 0.15;
+  params.cone_plate_half_width_m = 0.19;
+  LapEvaluator eval(t, v, params);
+  EXPECT_TRUE(std::isinf(eval.final_cone_clearance_m()));
+  const Cone cone = t.cones[10];
+  // Heading +x, the front edge 0.5 m short of the plate's near side (0.19 m before the cone's centre).
+  const double front = v.length_m - v.rear_overhang_m;
+  const kart::Pose2 pose{cone.x_m - 0.19 - 0.5 - front, cone.y_m, 0.0};
+  eval.add(0.0, pose, 0.0, 0.0);
+  EXPECT_NEAR(eval.clearance_m(pose, cone.x_m, cone.y_m), 0.5, 1e-9);
+  EXPECT_LE(eval.final_cone_clearance_m(), 0.5 + 1e-9);
+  EXPECT_EQ(eval.clearance_m({cone.x_m - front, cone.y_m, 0.0}, cone.x_m, cone.y_m), 0.0);
 }
