@@ -340,14 +340,14 @@ void CostBlur::reset() {
   impl_->have_spacing = false;
 }
 
-void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_t>& occupied, bool fast,
-                   std::int8_t* cost_out, BlurResult& result) {
+void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_t>& occupied,
+                   const BlurSwitches& switches, std::int8_t* cost_out, BlurResult& result) {
   Impl& m = *impl_;
   const BlurParams& p = m.params;
   const cv::Mat occ8(m.rows, m.cols, CV_8U, const_cast<std::uint8_t*>(occupancy));
   double sigma_along_m = p.sigma_m, sigma_across_m = p.sigma_m;
   result = BlurResult{};
-  const bool auto_tune = fast && p.auto_tune;
+  const bool auto_tune = switches.tuned && p.auto_tune;
   if (auto_tune) {
     const TrackEstimate est = m.estimate(occ8);
     if (est.width_valid) {
@@ -375,7 +375,7 @@ void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_
   const double sy = sigma_along_m / m.resolution_m, sx = sigma_across_m / m.resolution_m;
   // Cell weights: 1, or with cone normalisation 1 / (occupied cells within cone_radius_m).
   m.weights.resize(occupied.size());
-  if (fast && p.cone_normalize) {
+  if (switches.normalise && p.cone_normalize) {
     const int k = static_cast<int>(std::lround(p.cone_radius_m / m.resolution_m));
     for (std::size_t i = 0; i < occupied.size(); ++i) {
       const int r = static_cast<int>(occupied[i] / m.cols), c = static_cast<int>(occupied[i] % m.cols);
@@ -389,7 +389,7 @@ void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_
   } else {
     std::fill(m.weights.begin(), m.weights.end(), 1.f);
   }
-  if (auto_tune && p.link_cones) {
+  if (auto_tune && switches.links && p.link_cones) {
     const double max_link_m = std::min({p.link_spacing_gain * result.cone_spacing_m,
                                         p.link_width_fraction * result.track_width_m, p.link_max_m});
     result.cone_links = m.add_links(occ8, occupied, max_link_m, sx, sy);
@@ -409,7 +409,7 @@ void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_
       dst[c] = static_cast<std::int8_t>(v);
     }
   }
-  if (!fast || p.valley_cost <= 0.0) return;
+  if (!switches.valley || p.valley_cost <= 0.0) return;
   // The valley term: a wide isotropic blur. A cone's weight (1 with normalisation) peaks at g; a line of cones
   // `s` apart sums to about g * sqrt(2 pi) * sigma / s at the line, which is made valley_cost.
   const double sv_m = std::clamp(p.valley_gain * result.track_width_m, p.sigma_min_m, 4.0);

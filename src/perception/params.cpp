@@ -187,6 +187,13 @@ std::string describe(const PerceptionParams& p) {
   std::ostringstream o;
   o << "perception:\n"
     << "  mode: " << to_string(p.mode) << "\n"
+    << "  additions in use: " << [&] {
+         std::string used;
+         for (auto a : {method::Addition::fast_ground, method::Addition::tuned_blur, method::Addition::cone_normalise,
+                        method::Addition::cone_links, method::Addition::valley, method::Addition::blind_zone_memory})
+           if (p.uses(a)) used += std::string(used.empty() ? "" : ", ") + method::name(a);
+         return used.empty() ? std::string("none (the paper's pipeline)") : used;
+       }() << "\n"
     << "  max_input_points: " << p.max_input_points << "\n"
     << "  min_points: " << p.min_points << "\n"
     << "  roi: {z_min_m: " << p.roi.z_min_m << ", z_max_m: " << p.roi.z_max_m << ", self_x_min_m: " << p.roi.self_x_min_m

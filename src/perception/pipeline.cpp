@@ -49,6 +49,7 @@ struct Pipeline::Impl {
   Odometry last_odometry;
   double scan_period_s = kDefaultScanPeriodS;
   double memory_radius_m = 0.0;
+  bool memory_on() const { return params.memory.enabled && params.uses(method::Addition::blind_zone_memory); }
 
   Impl(const PerceptionParams& p, const Eigen::Isometry3d& T)
       : params(p),
@@ -84,7 +85,7 @@ struct Pipeline::Impl {
   void carry(const Odometry& odo, std::uint32_t seq, FrameStats& stats) {
     carried.clear();
     const std::uint32_t gap = seq - last_seq;  // wraps like the sequence numbers
-    const bool usable = params.memory.enabled && odo.known && last_odometry.known && gap >= 1 &&
+    const bool usable = memory_on() && odo.known && last_odometry.known && gap >= 1 &&
                         gap <= static_cast<std::uint32_t>(params.memory.max_gap_revolutions) &&
                         std::isfinite(odo.speed_mps) && std::isfinite(odo.yaw_rate_radps);
     if (usable) {
@@ -116,7 +117,7 @@ struct Pipeline::Impl {
   // Adds the carried obstacles the scan cannot see to the occupancy, and keeps every occupied cell of the zone.
   void merge(double lidar_height_m, FrameStats& stats) {
     next.clear();
-    if (!params.memory.enabled) {
+    if (!memory_on()) {
       remembered.clear();
       return;
     }
@@ -233,7 +234,8 @@ bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, 
   if (stats.decimated) m.labels.clear();
   else m.labels.assign(n_in, PointLabel::invalid);
 
-  const bool crop = p.mode == Mode::fast;
+  const bool fast_ground = p.uses(method::Addition::fast_ground);
+  const bool crop = fast_ground;
   const float half_len = static_cast<float>(0.5 * p.grid.length_m), half_wid = static_cast<float>(0.5 * p.grid.width_m);
   const float lx = m.t_base_lidar.x(), ly = m.t_base_lidar.y();
   const float z_min = static_cast<float>(p.roi.z_min_m), z_max = static_cast<float>(p.roi.z_max_m);
@@ -270,7 +272,7 @@ bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, 
 
   // --- ground: fit the plane, classify every point by its height above it ---
   detail::GroundFit fit;
-  const bool paper = p.mode == Mode::paper;
+  const bool paper = !fast_ground;  // PCL's RANSAC on the whole cloud, as the paper
   if (paper) fit = m.pcl_ground.fit(m.points.data(), n, m.inlier_mask);
   else fit = m.fast_ground.fit(m.points.data(), n);
   const char* reason = "";
@@ -352,7 +354,12 @@ bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, 
 
   // --- blur: the cost grid ---
   detail::BlurResult br;
-  m.blur.run(m.occupancy.data(), m.occupied, !paper, grid.cost.data(), br);
+  detail::BlurSwitches switches;
+  switches.tuned = p.uses(method::Addition::tuned_blur);
+  switches.normalise = p.uses(method::Addition::cone_normalise);
+  switches.links = p.uses(method::Addition::cone_links);
+  switches.valley = p.uses(method::Addition::valley);
+  m.blur.run(m.occupancy.data(), m.occupied, switches, grid.cost.data(), br);
   stats.sigma_along_m = br.sigma_along_m;
   stats.sigma_across_m = br.sigma_across_m;
   stats.track_width_m = br.track_width_m;

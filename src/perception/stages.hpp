@@ -71,6 +71,15 @@ struct TrackEstimate {
   double spacing_m = 0.0;
 };
 
+/// Which of the blur's additions to the paper's fixed isotropic Gaussian run (each also needs its own flag in
+/// BlurParams: auto_tune, cone_normalize, link_cones, valley_cost > 0).
+struct BlurSwitches {
+  bool tuned = false;      ///< sigmas from the measured track width and cone spacing
+  bool normalise = false;  ///< cone normalisation
+  bool links = false;      ///< cone links (needs tuned)
+  bool valley = false;     ///< the valley term
+};
+
 /// Gaussian blur of the occupancy grid into 0..100 costs; with auto-tuning, the sigmas follow the track.
 class CostBlur {
  public:
@@ -79,9 +88,9 @@ class CostBlur {
   CostBlur(CostBlur&&) noexcept;
   CostBlur& operator=(CostBlur&&) noexcept;
   /// occupancy: rows*cols 0/1; occupied: the indices (row * cols + col) of its occupied cells; cost_out: rows*cols.
-  /// fast: auto-tuning and cone normalisation as configured; otherwise the fixed blur of the binary grid.
-  void run(const std::uint8_t* occupancy, const std::vector<std::uint32_t>& occupied, bool fast, std::int8_t* cost_out,
-           BlurResult& result);
+  /// switches: the additions to run, as configured; none: the paper's fixed blur of the binary grid.
+  void run(const std::uint8_t* occupancy, const std::vector<std::uint32_t>& occupied, const BlurSwitches& switches,
+           std::int8_t* cost_out, BlurResult& result);
   void reset();
 
  private:

@@ -230,15 +230,18 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
 
   // Quality of the grid.
   StopReason quality_stop = StopReason::none;
-  if (grid.quality == GridQuality::empty) {
+  if (grid.quality != GridQuality::ok && grid.quality != GridQuality::empty &&
+      grid.quality != GridQuality::degraded) {
+    quality_stop = StopReason::grid_malformed;
+    set_detail("grid seq %u has an unknown quality value %d", grid.seq, static_cast<int>(grid.quality));
+  } else if (!params_.safety.grid_checks) {
+    // The paper plans on whatever grid comes.
+  } else if (grid.quality == GridQuality::empty) {
     quality_stop = StopReason::grid_empty;
     set_detail("grid seq %u has quality 'empty'", grid.seq);
   } else if (grid.quality == GridQuality::degraded) {
     quality_stop = StopReason::grid_degraded;
     set_detail("grid seq %u has quality 'degraded'", grid.seq);
-  } else if (grid.quality != GridQuality::ok) {
-    quality_stop = StopReason::grid_malformed;
-    set_detail("grid seq %u has an unknown quality value %d", grid.seq, static_cast<int>(grid.quality));
   } else if (d.unknown_fraction > params_.safety.max_unknown_fraction) {
     quality_stop = StopReason::grid_unknown;
     set_detail("%.0f %% of the forward region unknown (limit %.0f %%)", 100.0 * d.unknown_fraction,
@@ -257,7 +260,8 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   d.stopping_distance_m =
       v_meas * response_s + v_meas * v_meas / (2.0 * decel) + front_m + params_.safety.stop_margin_m;
   std::size_t usable = out_.path_base.size();
-  for (std::size_t i = 0; i < path_costs_.size(); ++i) {
+  // Without the dead-end stop (the paper) nothing on the path counts as blocked: the kart drives on.
+  for (std::size_t i = 0; params_.safety.dead_end_stop && i < path_costs_.size(); ++i) {
     if (path_costs_[i] >= params_.safety.blocked_cost_threshold) {
       d.blocked_index = static_cast<int>(i);
       d.blocked_arc_m = out_.path_arc_m[i];

@@ -85,4 +85,17 @@ PlannerParams load_planner_file(const std::string& path, const VehicleParams& ve
   return p;
 }
 
+void PlannerParams::apply(const method::Method& m) {
+  using method::Addition;
+  if (m.fast) {
+    speed.mode = control::SpeedMode::fast;
+    return;
+  }
+  if (!m.has(Addition::turning_expansion)) expansion.follow_turns = false;
+  if (!m.has(Addition::speed_lookahead)) pure_pursuit.mode = control::LookaheadMode::goal;
+  speed.mode = m.has(Addition::speed_policy) ? control::SpeedMode::fast : control::SpeedMode::paper;
+  if (!m.has(Addition::dead_end_stop)) safety.dead_end_stop = false;
+  if (!m.has(Addition::grid_checks)) safety.grid_checks = false;
+}
+
 }  // namespace kart::planning

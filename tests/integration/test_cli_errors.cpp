@@ -153,3 +153,44 @@ TEST_F(CliErrors, SubcommandsNotBuiltSaySo) {
 }
 
 }  // namespace
+
+namespace {
+using namespace std::chrono_literals;
+
+// The exit codes a script relies on: listed by --help of both commands that drive a run.
+TEST_F(CliErrors, SimAndUpListTheirExitCodes) {
+  for (const char* cmd : {"sim", "up"}) {
+    const auto r = kart::test::run({kart::test::kart_bin(), cmd, "--help"}, 30s);
+    EXPECT_EQ(r.exit_code, 0) << cmd;
+    for (const char* text : {"Exit codes: 0 every lap completed", "3 the kart stopped before finishing",
+                             "4 the simulated-time or wall-clock limit", "5 the kart left the track",
+                             "6 the kart touched a cone"})
+      EXPECT_NE(r.out.find(text), std::string::npos) << "kart " << cmd << " --help lacks '" << text << "':\n" << r.out;
+  }
+}
+
+// --mode paper is the paper's method; --with names additions, and a wrong one is refused before anything starts.
+TEST_F(CliErrors, MethodSwitchesAreCheckedAndListed) {
+  const auto help = kart::test::run({kart::test::kart_bin(), "up", "--help"}, 30s);
+  for (const char* name : {"fast-ground", "tuned-blur", "cone-normalise", "cone-links", "valley", "blind-zone-memory",
+                           "turning-expansion", "speed-lookahead", "speed-policy", "dead-end-stop", "grid-checks"})
+    EXPECT_NE(help.out.find(std::string("  ") + name + ": "), std::string::npos) << name << "\n" << help.out;
+  const auto bad = kart::test::run({kart::test::kart_bin(), "up", "--sim", "--mode", "paper", "--with", "turbo",
+                                    "--domain", "12"},
+                                   30s);
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("unknown addition 'turbo' in --with (known: fast-ground,"), std::string::npos) << bad.err;
+  EXPECT_EQ(bad.err.find("started"), std::string::npos) << "a participant started:\n" << bad.err;
+  const auto fast = kart::test::run({kart::test::kart_bin(), "up", "--sim", "--mode", "fast", "--with",
+                                     "dead-end-stop", "--domain", "12"},
+                                    30s);
+  EXPECT_EQ(fast.exit_code, 1);
+  EXPECT_NE(fast.err.find("--mode fast has every addition already"), std::string::npos) << fast.err;
+  const auto links = kart::test::run({kart::test::kart_bin(), "planner", "--mode", "paper", "--with", "cone-links",
+                                      "--domain", "12"},
+                                     30s);
+  EXPECT_EQ(links.exit_code, 1);
+  EXPECT_NE(links.err.find("cone-links needs tuned-blur"), std::string::npos) << links.err;
+}
+
+}  // namespace

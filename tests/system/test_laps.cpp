@@ -96,18 +96,26 @@ std::string dead_end_track(const std::string& name, double wall_at_m, bool u_sha
   return path;
 }
 
-TEST_F(Laps, PaperAndFastModesDriveFiveCleanLapsAndFastBeatsPaperByAQuarterWithSteadyLaps) {
-  // The paper's constant speed (the dead-end safety may still slow it): five laps, no cone.
-  const RunResult paper = drive("paper5", {"--laps", "5", "--mode", "paper"}, 42);
+// The constant-speed baseline: the paper's row-by-row expansion at its constant 6.85 m/s, with every other
+// addition (the fast perception, the speed-scheduled lookahead, the safety rules). The pure paper pipeline
+// (`--mode paper`) leaves this track at its first corner (README, "Results"), so the speed policy is measured
+// against this.
+const char* kConstantSpeedAdditions =
+    "fast-ground,tuned-blur,cone-normalise,cone-links,valley,blind-zone-memory,speed-lookahead,dead-end-stop,"
+    "grid-checks";
+
+TEST_F(Laps, FastModeDrivesFiveCleanLapsAQuarterFasterThanConstantSpeedWithSteadyLaps) {
+  // Constant speed (the dead-end safety may still slow it): five laps, no cone.
+  const RunResult paper = drive("paper5", {"--laps", "5", "--mode", "paper", "--with", kConstantSpeedAdditions}, 42);
   ASSERT_EQ(paper.exit_code, 0) << paper.err;
   EXPECT_EQ(text(paper.report, "result"), "completed");
   EXPECT_EQ(number(paper.report, "laps_completed"), 5);
   EXPECT_EQ(number(paper.report, "cone_hits"), 0);
   EXPECT_FALSE(boolean(paper.report, "off_track"));
   ASSERT_EQ(list(paper.report, "lap_times_s").size(), 5u);
-  std::printf("paper mode report:\n%s\n", paper.report.c_str());
+  std::printf("constant-speed baseline report:\n%s\n", paper.report.c_str());
 
-  // The fast speed policy: five laps, no cone, and an average speed at least 1.25 times the paper's.
+  // The fast speed policy: five laps, no cone, and an average speed at least 1.25 times the baseline's.
   const RunResult fast = drive("fast5", {"--laps", "5", "--mode", "fast"}, 41);
   ASSERT_EQ(fast.exit_code, 0) << fast.err;
   EXPECT_EQ(text(fast.report, "result"), "completed");
@@ -115,6 +123,7 @@ TEST_F(Laps, PaperAndFastModesDriveFiveCleanLapsAndFastBeatsPaperByAQuarterWithS
   EXPECT_EQ(number(fast.report, "cone_hits"), 0);
   EXPECT_FALSE(boolean(fast.report, "off_track"));
   EXPECT_GE(number(fast.report, "avg_speed_mps"), 1.25 * number(paper.report, "avg_speed_mps"));
+  EXPECT_GE(number(fast.report, "avg_speed_mps"), 10.2);
   EXPECT_LE(number(fast.report, "frames_dropped"), 2);
   const auto fast_laps = list(fast.report, "lap_times_s");
   ASSERT_EQ(fast_laps.size(), 5u);
@@ -124,22 +133,61 @@ TEST_F(Laps, PaperAndFastModesDriveFiveCleanLapsAndFastBeatsPaperByAQuarterWithS
   EXPECT_LE(*fhi - *flo, 0.25) << fast.report;
 }
 
-TEST_F(Laps, StopsBeforeAWallPerpendicularToTheKart) {
-  const RunResult r = drive("wall", {"--track", dead_end_track("wall-track", 40.0, false), "--mode", "fast"}, 43);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+// `--mode paper` runs the paper's method in every participant that has a part in it, and each says so at start:
+// PCL's RANSAC, one isotropic Gaussian, no memory (perception); the row-by-row expansion, pursuit of its goal
+// point, constant speed, no dead-end stop or grid checks (planner). Two seconds of driving are enough to see it.
+TEST_F(Laps, PaperModeRunsThePapersPipelineInEveryParticipant) {
+  const std::string dir = kart::test::temp_dir("paper-pure");
+  const auto r = kart::test::run({kart::test::kart_bin(), "up", "--sim", "--lockstep", "--mode", "paper", "--report",
+                                  dir + "/report.json", "--domain", "40", "--timeout-s", "120",
+                                  "--sim-arg=--max-sim-time-s=4"},
+                                 180s);
+  EXPECT_EQ(r.exit_code, 4) << "it ends on the simulated-time limit\n" << r.err;
+  for (const char* line : {"planner: method: paper (no addition)", "perception: method: paper (no addition)",
+                           "additions in use: none (the paper's pipeline)",
+                           "additions in use: turning expansion off, lookahead goal, speed paper, dead-end stop off, "
+                           "grid checks off"})
+    EXPECT_NE(r.err.find(line), std::string::npos) << "no '" << line << "' in:\n" << r.err;
+  EXPECT_EQ(text(kart::test::read_file(dir + "/report.json"), "mode"), "paper");
+  // And the additions named with --with, in both.
+  const auto w = kart::test::run({kart::test::kart_bin(), "up", "--sim", "--lockstep", "--mode", "paper", "--with",
+                                  "safety", "--domain", "40", "--timeout-s", "120", "--sim-arg=--max-sim-time-s=2"},
+                                 180s);
+  EXPECT_NE(w.err.find("planner: method: paper + blind-zone-memory, dead-end-stop, grid-checks"), std::string::npos)
+      << w.err;
+  EXPECT_NE(w.err.find("perception: method: paper + blind-zone-memory, dead-end-stop, grid-checks"),
+            std::string::npos)
+      << w.err;
+  EXPECT_NE(w.err.find("additions in use: blind-zone-memory"), std::string::npos) << w.err;
+}
+
+// Where a dead-end run ended: stopped (exit 3), no cone touched, never off the track, the kart's outline at least
+// 0.3 m from every cone's footprint (the wall's included) and inside the 5 m corridor (its centre within
+// 2.5 - 0.6 m of the middle, 0.6 m being half the kart's width), after driving up to the wall (40 m ahead; a stop
+// from 10 m/s needs about 12 m, so it must have covered more than 25 m).
+void expect_stopped_short_of_the_wall(const RunResult& r) {
+  EXPECT_EQ(r.exit_code, 3) << "exit 3: the kart stopped before finishing\n" << r.err;
   EXPECT_EQ(text(r.report, "result"), "stopped") << r.report;
   EXPECT_TRUE(boolean(r.report, "stopped"));
   EXPECT_EQ(number(r.report, "cone_hits"), 0) << r.report;
+  EXPECT_FALSE(boolean(r.report, "off_track")) << r.report;
   EXPECT_FALSE(boolean(r.report, "has_lap"));
-  EXPECT_GT(number(r.report, "distance_m"), 20.0) << "it should drive up to the wall first";
+  EXPECT_GE(number(r.report, "final_cone_clearance_m"), 0.3) << r.report;
+  EXPECT_LE(std::abs(number(r.report, "final_cross_track_m")), 2.5 - 0.6) << r.report;
+  EXPECT_GT(number(r.report, "distance_m"), 25.0) << "it should drive up to the wall first\n" << r.report;
+  std::printf("stopped after %.2f m, %.2f m from the nearest cone, %.2f m off the middle\n",
+              number(r.report, "distance_m"), number(r.report, "final_cone_clearance_m"),
+              number(r.report, "final_cross_track_m"));
+}
+
+TEST_F(Laps, StopsBeforeAWallPerpendicularToTheKart) {
+  const RunResult r = drive("wall", {"--track", dead_end_track("wall-track", 40.0, false), "--mode", "fast"}, 43);
+  expect_stopped_short_of_the_wall(r);
 }
 
 TEST_F(Laps, StopsBeforeAnUpsideDownU) {
   const RunResult r = drive("u", {"--track", dead_end_track("u-track", 40.0, true), "--mode", "fast"}, 44);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(text(r.report, "result"), "stopped") << r.report;
-  EXPECT_EQ(number(r.report, "cone_hits"), 0) << r.report;
-  EXPECT_GT(number(r.report, "distance_m"), 20.0);
+  expect_stopped_short_of_the_wall(r);
 }
 
 TEST_F(Laps, MalformedTrackFileNamesTheFileTheLineAndTheReason) {
@@ -198,6 +246,7 @@ TEST_F(Laps, RealTimeLapAfterTheOperatorArmsTheKart) {
   const std::string report = kart::test::read_file(dir + "/report.json");
   EXPECT_EQ(text(report, "result"), "completed") << report;
   EXPECT_EQ(number(report, "cone_hits"), 0) << report;
+  EXPECT_FALSE(boolean(report, "off_track")) << report;
   EXPECT_FALSE(boolean(report, "lockstep"));
   EXPECT_LE(number(report, "frames_dropped"), 0.05 * number(report, "frames")) << report;
 }

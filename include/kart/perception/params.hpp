@@ -5,6 +5,7 @@
 #include <string>
 
 #include "kart/common/config.hpp"
+#include "kart/common/method.hpp"
 
 namespace kart::perception {
 
@@ -152,6 +153,17 @@ struct MemoryParams {
 
 struct PerceptionParams {
   Mode mode = Mode::fast;
+  /// Paper mode: the project's perception additions put back on top of the paper's pipeline (`--with`); fast
+  /// mode has every addition its own flags (blur.*, memory.enabled) enable.
+  std::bitset<method::kAdditionCount> paper_with;
+
+  /// Whether the pipeline uses an addition: fast mode, or paper mode with the addition named.
+  bool uses(method::Addition a) const { return mode == Mode::fast || paper_with.test(static_cast<unsigned>(a)); }
+  /// The mode and additions of a method (`kart perception --mode --with`).
+  void apply(const method::Method& m) {
+    mode = m.fast ? Mode::fast : Mode::paper;
+    paper_with = m.with;
+  }
   /// Larger clouds are decimated evenly to this many points (bounded time and memory); the grid is marked
   /// degraded. A 128-beam LiDAR gives about 260k points per revolution.
   std::size_t max_input_points = 500000;

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "kart/common/config.hpp"
+#include "kart/common/method.hpp"
 #include "kart/common/vehicle.hpp"
 #include "kart/control/pure_pursuit.hpp"
 #include "kart/control/speed_policy.hpp"
@@ -37,6 +38,13 @@ struct SafetyParams {
   /// on it.
   double forward_region_half_width_m = 3.0;
 
+  /// Stop before a blocked path (method::Addition::dead_end_stop); off: the paper, which drives into a wall.
+  bool dead_end_stop = true;
+  /// Stop on a grid marked empty or degraded, mostly unknown, or with no boundary in view
+  /// (method::Addition::grid_checks); off: the paper, which plans on any grid. A malformed or stale grid is
+  /// never planned on, whatever the method.
+  bool grid_checks = true;
+
   void validate() const;
 };
 
@@ -55,6 +63,10 @@ struct PlannerParams {
 
   /// Throws config::ConfigError naming the field when a value is out of range.
   void validate(const VehicleParams& vehicle) const;
+  /// The planner's side of a method: paper mode turns off each planner addition it does not name (the turning
+  /// expansion, the speed-scheduled lookahead, the speed policy, the dead-end stop, the grid checks); fast mode
+  /// keeps the configuration's own settings.
+  void apply(const method::Method& m);
 };
 
 /// Reads the `planner:` map (children expansion, pure_pursuit, speed, safety). Unknown keys are rejected.

@@ -33,6 +33,7 @@ struct Options {
   std::string vehicle;
   std::string config;
   std::string mode;  // empty: from the config
+  std::string with;  // additions to paper mode (method::parse)
   double max_cloud_age_s = 0.5;
   bool publish_nonground = false;
   dds::DdsOptions dds;
@@ -55,9 +56,15 @@ int run(const Options& o) {
   const VehicleParams vehicle = load_vehicle_file(o.vehicle.empty() ? dir + "vehicle.yaml" : o.vehicle);
   perception::PerceptionParams params =
       perception::load_perception_file(o.config.empty() ? dir + "perception.yaml" : o.config);
-  if (o.mode == "paper") params.mode = perception::Mode::paper;
-  if (o.mode == "fast") params.mode = perception::Mode::fast;
+  method::Method how;
+  try {
+    how = method::parse(o.mode.empty() ? perception::to_string(params.mode) : o.mode, o.with);
+  } catch (const std::invalid_argument& e) {
+    throw cli::UsageError(e.what());
+  }
+  params.apply(how);
   params.validate();
+  KART_LOG_INFO(kLog, "method: %s", method::describe(how).c_str());
   KART_LOG_INFO(kLog, "config: %s", perception::describe(params).c_str());
   perception::Pipeline pipeline(params, vehicle.T_base_lidar);
 
@@ -215,6 +222,8 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       sub.add_option("--config", o->config, "perception parameters (default profiles/kart/perception.yaml)");
       sub.add_option("--mode", o->mode, "override the config's mode: paper or fast")
           ->check(CLI::IsMember({"paper", "fast"}));
+      sub.add_option("--with", o->with, "additions to --mode paper, comma-separated (see below)");
+      sub.footer(kart::method::help_text());
       sub.add_option("--max-cloud-age-s", o->max_cloud_age_s, "drop clouds stamped longer ago than this")
           ->capture_default_str();
       sub.add_flag("--publish-nonground", o->publish_nonground, "also publish the obstacle points on " +

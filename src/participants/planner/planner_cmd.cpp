@@ -23,7 +23,8 @@ constexpr const char* kLog = "planner";
 struct Options {
   std::string vehicle;
   std::string config;
-  std::string mode;
+  std::string mode;  // empty: the configuration as it is (fast)
+  std::string with;  // additions to paper mode (method::parse)
   double max_grid_age_s = -1.0;  // override of the config (lockstep simulation)
   dds::DdsOptions dds;
 };
@@ -34,14 +35,22 @@ int run(const Options& o) {
   const VehicleParams vehicle = load_vehicle_file(o.vehicle.empty() ? dir + "vehicle.yaml" : o.vehicle);
   planning::PlannerParams params =
       planning::load_planner_file(o.config.empty() ? dir + "planner.yaml" : o.config, vehicle);
-  // Paper mode is the paper's method throughout: constant speed and the row-by-row expansion.
-  if (o.mode == "paper") {
-    params.speed.mode = control::SpeedMode::paper;
-    params.expansion.follow_turns = false;
+  // Paper mode is the paper's method throughout (row-by-row expansion, pursuit of its goal point, constant speed)
+  // with only the additions --with names.
+  method::Method how;
+  try {
+    how = method::parse(o.mode.empty() ? "fast" : o.mode, o.with);
+  } catch (const std::invalid_argument& e) {
+    throw cli::UsageError(e.what());
   }
-  if (o.mode == "fast") params.speed.mode = control::SpeedMode::fast;
+  if (!o.mode.empty()) params.apply(how);  // without --mode, the configuration as it is
   if (o.max_grid_age_s > 0) params.max_grid_age_s = o.max_grid_age_s;
   params.validate(vehicle);
+  KART_LOG_INFO(kLog, "method: %s", method::describe(how).c_str());
+  KART_LOG_INFO(kLog, "additions in use: turning expansion %s, lookahead %s, speed %s, dead-end stop %s, grid checks %s",
+                params.expansion.follow_turns ? "on" : "off", control::to_string(params.pure_pursuit.mode),
+                control::to_string(params.speed.mode), params.safety.dead_end_stop ? "on" : "off",
+                params.safety.grid_checks ? "on" : "off");
   KART_LOG_INFO(kLog, "config: check_width %d cells, max_expansions %d, speed mode %s, max grid age %.3f s",
                 params.expansion.check_width_cells, params.expansion.max_expansions,
                 control::to_string(params.speed.mode), params.max_grid_age_s);
@@ -183,8 +192,10 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       auto o = std::make_shared<kart::planner_participant::Options>();
       sub.add_option("--vehicle", o->vehicle, "vehicle parameters (default profiles/kart/vehicle.yaml)");
       sub.add_option("--config", o->config, "planner parameters (default profiles/kart/planner.yaml)");
-      sub.add_option("--mode", o->mode, "speed policy, overriding the config: paper or fast")
+      sub.add_option("--mode", o->mode, "method, overriding the config: paper or fast")
           ->check(CLI::IsMember({"paper", "fast"}));
+      sub.add_option("--with", o->with, "additions to --mode paper, comma-separated (see below)");
+      sub.footer(kart::method::help_text());
       sub.add_option("--max-grid-age-s", o->max_grid_age_s, "override the oldest grid a command may come from");
       kart::dds::add_dds_options(sub, o->dds);
       return [o]() -> int { return kart::planner_participant::run(*o); };

@@ -13,6 +13,8 @@
 #include "framework/participant.hpp"
 #include "framework/shutdown.hpp"
 #include "kart/common/log.hpp"
+#include "kart/common/method.hpp"
+#include "kart/sim/report.hpp"
 #include "supervisor.hpp"
 
 namespace kart::up {
@@ -24,6 +26,7 @@ struct Options {
   int laps = 1;
   bool lockstep = false;
   std::string mode = "fast";
+  std::string with;  // additions to paper mode, passed to perception and the planner
   std::string report;
   std::string plot;
   std::string pcap;
@@ -68,6 +71,11 @@ std::vector<std::string> dds_args(const dds::DdsOptions& d) {
 std::string self_exe() { return std::filesystem::read_symlink("/proc/self/exe").string(); }
 
 int run(const Options& o) {
+  try {
+    (void)method::parse(o.mode, o.with);  // refused here, before any participant starts
+  } catch (const std::invalid_argument& e) {
+    throw cli::UsageError(e.what());
+  }
   dds::Shutdown::install();
   const std::string exe = self_exe();
   const std::string cfg = o.config_dir.empty() ? dds::profiles_dir() + "/kart" : o.config_dir;
@@ -86,10 +94,14 @@ int run(const Options& o) {
     // Downstream first, so that nothing the driver publishes at start goes unread.
     // In lockstep the simulated kart does not move while the stack computes, so wall-clock gaps are no danger:
     // the age limits are relaxed so that a loaded machine cannot change a lap's result.
-    std::vector<std::string> planner = {exe, "planner", "--vehicle", vehicle, "--config", cfg + "/planner.yaml",
-                                        "--mode", o.mode};
+    // The method goes to every participant that has a part in it: perception and the planner.
+    std::vector<std::string> method_args = {"--mode", o.mode};
+    if (!o.with.empty()) method_args.insert(method_args.end(), {"--with", o.with});
+    std::vector<std::string> planner = {exe, "planner", "--vehicle", vehicle, "--config", cfg + "/planner.yaml"};
     std::vector<std::string> perception = {exe, "perception", "--vehicle", vehicle, "--config",
                                            cfg + "/perception.yaml"};
+    planner.insert(planner.end(), method_args.begin(), method_args.end());
+    perception.insert(perception.end(), method_args.begin(), method_args.end());
     if (o.lockstep) {
       planner.insert(planner.end(), {"--max-grid-age-s", "2.0"});
       perception.insert(perception.end(), {"--max-cloud-age-s", "2.0"});
@@ -113,7 +125,7 @@ int run(const Options& o) {
       if (!o.plot.empty()) sim.insert(sim.end(), {"--plot", o.plot});
       if (!o.pcap.empty()) sim.insert(sim.end(), {"--pcap", o.pcap});
       if (o.timeout_s > 0) sim.insert(sim.end(), {"--timeout-s", std::to_string(o.timeout_s)});
-      sim.insert(sim.end(), {"--mode", o.mode});
+      sim.insert(sim.end(), {"--mode", o.with.empty() ? o.mode : o.mode + "+" + o.with});
       sim.insert(sim.end(), o.sim_extra.begin(), o.sim_extra.end());
       sup.start("sim", with(sim, {}));
     }
@@ -164,8 +176,12 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       sub.add_option("--laps", o->laps, "laps to drive before the simulator stops")->capture_default_str()
           ->check(CLI::Range(1, 1000));
       sub.add_flag("--lockstep", o->lockstep, "the simulator waits for the command of each revolution");
-      sub.add_option("--mode", o->mode, "speed policy: paper (constant speed) or fast")->capture_default_str()
+      sub.add_option("--mode", o->mode,
+                     "method: paper (the paper's pipeline, no addition) or fast (every addition)")
+          ->capture_default_str()
           ->check(CLI::IsMember({"paper", "fast"}));
+      sub.add_option("--with", o->with,
+                     "additions to --mode paper, comma-separated, e.g. dead-end-stop,blind-zone-memory or safety");
       sub.add_option("--report", o->report, "write the lap report (JSON) here");
       sub.add_option("--plot", o->plot, "write the lap picture (PNG) here");
       sub.add_option("--pcap", o->pcap, "also write the simulated LiDAR packets to this pcap");
@@ -174,5 +190,7 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       sub.add_option("--timeout-s", o->timeout_s, "stop the simulation after this much wall-clock time");
       sub.add_option("--sim-arg", o->sim_extra, "pass an extra argument to `kart sim` (repeatable)");
       kart::dds::add_dds_options(sub, o->dds);
+      sub.footer(kart::method::help_text() + "With --sim the simulator's exit code is kart up's. " +
+                 kart::sim::run_exit_help());
       return [o]() -> int { return kart::up::run(*o); };
     }});

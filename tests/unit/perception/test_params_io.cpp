@@ -32,6 +32,25 @@ TEST(PerceptionParams, ShippedProfileLoadsAndMatchesTheDocumentedDefaults) {
   EXPECT_NE(describe(p).find("mode: fast"), std::string::npos);
 }
 
+// --mode paper: none of perception's additions; --with puts back the ones it names; fast has them all.
+TEST(PerceptionParams, PaperModeUsesOnlyTheAdditionsItNames) {
+  using method::Addition;
+  PerceptionParams p;
+  p.apply(method::parse("paper", ""));
+  for (Addition a : {Addition::fast_ground, Addition::tuned_blur, Addition::cone_normalise, Addition::cone_links,
+                     Addition::valley, Addition::blind_zone_memory})
+    EXPECT_FALSE(p.uses(a)) << method::name(a);
+  EXPECT_NE(describe(p).find("additions in use: none (the paper's pipeline)"), std::string::npos) << describe(p);
+  p.apply(method::parse("paper", "blind-zone-memory,tuned-blur"));
+  EXPECT_TRUE(p.uses(Addition::blind_zone_memory));
+  EXPECT_TRUE(p.uses(Addition::tuned_blur));
+  EXPECT_FALSE(p.uses(Addition::fast_ground));
+  EXPECT_NE(describe(p).find("additions in use: tuned-blur, blind-zone-memory"), std::string::npos) << describe(p);
+  p.apply(method::parse("fast", ""));
+  EXPECT_TRUE(p.uses(Addition::fast_ground));
+  EXPECT_TRUE(p.uses(Addition::cone_links));
+}
+
 TEST(PerceptionParams, InlineConfigOverridesAndConvertsDegrees) {
   config::Reader r = config::Reader::from_string(
       "mode: paper\nground: {axis_tolerance_deg: 5.0, max_iterations: 50}\ngrid: {length_m: 40, width_m: 30}\n");

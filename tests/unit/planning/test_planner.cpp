@@ -222,6 +222,67 @@ TEST_F(PlannerTest, EmptyOrDegradedOrUnknownGridStopsWithinOneFrame) {
   EXPECT_NEAR(u.diag.unknown_fraction, 1.0, 1e-12);
 }
 
+// --mode paper: the paper's planner drives into a wall across the track (its own stated limit) and plans on any
+// grid; each addition puts one rule back.
+TEST_F(PlannerTest, PaperModeHasNoDeadEndStopOrGridChecksUnlessAdded) {
+  PlannerParams paper = params;
+  paper.apply(method::parse("paper", ""));
+  EXPECT_FALSE(paper.expansion.follow_turns);
+  EXPECT_EQ(paper.pure_pursuit.mode, control::LookaheadMode::goal);
+  EXPECT_EQ(paper.speed.mode, control::SpeedMode::paper);
+  EXPECT_FALSE(paper.safety.dead_end_stop);
+  EXPECT_FALSE(paper.safety.grid_checks);
+  {
+    Planner p(paper, vehicle);
+    ASSERT_GT(warm_up(p, 6.85), 0);
+    CostGrid wall = with_wall_at(5.0);
+    const PlanOutput& o = frame(p, wall, 6.85);
+    EXPECT_FALSE(o.stop) << o.stop_reason_text;
+    EXPECT_NEAR(o.speed_mps, paper.speed.constant_speed_mps, 1e-9);
+    CostGrid empty = straight;
+    empty.quality = GridQuality::empty;
+    EXPECT_FALSE(frame(p, empty, 6.85).stop);
+    // A malformed grid is never planned on, whatever the method.
+    CostGrid bad = straight;
+    bad.cost.resize(10);
+    EXPECT_EQ(frame(p, bad, 6.85).stop_reason, StopReason::grid_malformed);
+  }
+  PlannerParams safe = params;
+  safe.apply(method::parse("paper", "dead-end-stop,grid-checks"));
+  EXPECT_TRUE(safe.safety.dead_end_stop);
+  EXPECT_TRUE(safe.safety.grid_checks);
+  EXPECT_EQ(safe.speed.mode, control::SpeedMode::paper);
+  Planner q(safe, vehicle);
+  ASSERT_GT(warm_up(q, 6.85), 0);
+  CostGrid wall = with_wall_at(5.0);
+  EXPECT_EQ(frame(q, wall, 6.85).stop_reason, StopReason::dead_end);
+  // Fast keeps the configuration as it is.
+  PlannerParams fast = params;
+  fast.apply(method::parse("fast", ""));
+  EXPECT_EQ(fast.expansion.follow_turns, params.expansion.follow_turns);
+  EXPECT_EQ(fast.pure_pursuit.mode, params.pure_pursuit.mode);
+  EXPECT_TRUE(fast.safety.dead_end_stop);
+}
+
+TEST(MethodTest, ParsesNamesAndGroupsAndRefusesWhatMakesNoSense) {
+  EXPECT_TRUE(method::parse("fast", "").has(method::Addition::cone_links));
+  const auto paper = method::parse("paper", "");
+  EXPECT_FALSE(paper.has(method::Addition::dead_end_stop));
+  EXPECT_EQ(method::describe(paper), "paper (no addition)");
+  const auto safety = method::parse("paper", "safety");
+  EXPECT_TRUE(safety.has(method::Addition::dead_end_stop));
+  EXPECT_TRUE(safety.has(method::Addition::grid_checks));
+  EXPECT_TRUE(safety.has(method::Addition::blind_zone_memory));
+  EXPECT_FALSE(safety.has(method::Addition::speed_policy));
+  EXPECT_EQ(method::describe(safety), "paper + blind-zone-memory, dead-end-stop, grid-checks");
+  EXPECT_THROW(method::parse("paper", "turbo"), std::invalid_argument);
+  EXPECT_THROW(method::parse("paper", "dead-end-stop,"), std::invalid_argument);
+  EXPECT_THROW(method::parse("fast", "valley"), std::invalid_argument);
+  EXPECT_THROW(method::parse("paper", "cone-links"), std::invalid_argument);
+  EXPECT_NO_THROW(method::parse("paper", "tuned-blur,cone-links"));
+  EXPECT_THROW(method::parse("quick", ""), std::invalid_argument);
+}
+
 TEST_F(PlannerTest, DrivesAgainOnlyAfterTheConfiguredClearFrames) {
   Planner p(params, vehicle);
   ASSERT_GT(warm_up(p, 6.85), 0);
