@@ -1,5 +1,11 @@
 # Support code for tests that run programs as processes (integration and system tests).
 add_library(kart_test_support STATIC support/process.cpp support/report.cpp)
+# The main of every GoogleTest program (kart_add_gtest): a skipped case makes the program exit 77, which ctest
+# shows as "Skipped"; under CI=true a skip not listed in tests/allowed-skips.txt fails.
+add_library(kart_gtest_main STATIC support/gtest_main.cpp)
+target_link_libraries(kart_gtest_main PUBLIC GTest::gtest)
+target_compile_definitions(kart_gtest_main PRIVATE
+  KART_ALLOWED_SKIPS_FILE="${CMAKE_CURRENT_SOURCE_DIR}/allowed-skips.txt")
 target_include_directories(kart_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(kart_test_support PRIVATE KART_DATA_DIR_DEFAULT="${KART_DATA_DIR}")
 target_link_libraries(kart_test_support PUBLIC Threads::Threads)

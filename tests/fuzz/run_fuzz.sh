@@ -8,14 +8,16 @@ src=$(cd "${1:?source dir}" && pwd)
 build=${2:?build dir}
 seconds=${3:-20}
 data=${KART_DATA_DIR:-$src/../shared/data}
+# shellcheck source=../support/skip.sh
+source "$src/tests/support/skip.sh"
 
 if ! command -v clang++ >/dev/null 2>&1; then
-  echo "SKIP: clang++ is not installed (Debian: clang, libclang-rt-14-dev)"; exit 77
+  kart_skip fuzz_smoke "clang++ is not installed (Debian: clang, libclang-rt-14-dev)"
 fi
 probe=$(mktemp -d)
 echo 'extern "C" int LLVMFuzzerTestOneInput(const unsigned char*, unsigned long) { return 0; }' > "$probe/p.cpp"
 if ! clang++ -fsanitize=fuzzer,address,undefined "$probe/p.cpp" -o "$probe/p" 2>/dev/null; then
-  echo "SKIP: clang cannot link libFuzzer with sanitizers (Debian: libclang-rt-14-dev)"; rm -rf "$probe"; exit 77
+  rm -rf "$probe"; kart_skip fuzz_smoke "clang cannot link libFuzzer with sanitizers (Debian: libclang-rt-14-dev)"
 fi
 rm -rf "$probe"
 

@@ -25,7 +25,9 @@ SKIP=77
 RUNTIME=(--runtime runc)
 LIMITS=(--ulimit nofile=1024:1024 --ulimit nproc=4096:4096)
 
-skip() { echo "SKIP: $*"; echo "      (scripts/test installs podman debootstrap runc; the test needs root)"; exit $SKIP; }
+# shellcheck source=../../support/skip.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../../support/skip.sh"
+skip() { kart_skip container_lap "$* (scripts/test installs podman debootstrap runc; the test needs root)"; }
 die() { echo "FAIL: $*"; exit 1; }
 t_start=$(date +%s)
 stage() { echo "== [$(( $(date +%s) - t_start )) s] $*"; }

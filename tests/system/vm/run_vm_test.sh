@@ -18,7 +18,9 @@ WORK=${3:?usage: run_vm_test.sh PROBE DBC WORKDIR}
 TIMEOUT_S=${KART_VM_TIMEOUT_S:-180}
 SKIP=77
 
-skip() { echo "SKIP: $*"; echo "      (scripts/test installs qemu-system-x86 linux-image-amd64 busybox-static can-utils cpio kmod)"; exit $SKIP; }
+# shellcheck source=../../support/skip.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../../support/skip.sh"
+skip() { kart_skip vm_socketcan "$* (scripts/test installs qemu-system-x86 linux-image-amd64 busybox-static can-utils cpio kmod)"; }
 die() { echo "FAIL: $*"; exit 1; }
 
 command -v qemu-system-x86_64 >/dev/null || skip "qemu-system-x86_64 not found"
