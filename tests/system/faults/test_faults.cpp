@@ -53,6 +53,7 @@ constexpr double kMarginS = 0.10;
 constexpr double kStopStartBoundS = kWatchdogTimeoutS + kCanPeriodS + kMarginS;
 constexpr double kMaxDecelMps2 = 6.0;       // vehicle.max_decel_mps2: the watchdog's stop ramp
 constexpr double kStandstillMps = 0.05;     // can.watchdog.standstill_speed_mps
+constexpr double kSpeedLagS = 0.5;          // vehicle.speed_lag_s: the margin on the time to a standstill
 constexpr double kMaxSteeringRad = 25.0 * M_PI / 180.0;
 constexpr double kMaxSpeedMps = 15.0;
 
@@ -614,8 +615,10 @@ TEST_F(FaultsOnARealTimeLap, EachFaultEndsInAControlledStopWithoutAConeAndTheLap
       figures[fault].push_back(s);
       EXPECT_LE(s.trip_s, kStopStartBoundS) << *trip;
       EXPECT_LE(s.stop_start_s, kStopStartBoundS);
-      // The ramp and the kart's speed lag (0.5 s) with the holding brake after it; a generous bound.
-      EXPECT_LE(s.standstill_s, kStopStartBoundS + at_fault.speed_mps / kMaxDecelMps2 + 3.0);
+      // The stop's start, the ramp at the vehicle's deceleration, and the kart's speed lag as the stated margin.
+      // The README's documented run: at most 2.09 s from 11.54 m/s, where this bound is 2.69 s.
+      EXPECT_LE(s.standstill_s, kStopStartBoundS + at_fault.speed_mps / kMaxDecelMps2 + kSpeedLagS)
+          << "from " << at_fault.speed_mps << " m/s";
       // Controlled: the kart only slows from the stop's start to the standstill (the command may step up to the
       // measured speed when the trip ramp takes over from a planner's own stop, but the kart never speeds up).
       // (From 0.1 s on: the kart's actuators apply a command after a dead time.)
