@@ -196,6 +196,7 @@ void LapEvaluator::add(double t_s, const Pose2& T_map_base, double speed_mps, do
     if (l > 0.0) excess = std::max(excess, ((c.x_m - b.x_m) * (b.x_m - a.x_m) + (c.y_m - b.y_m) * (b.y_m - a.y_m)) / l);
   }
   if (excess > params_.off_track_tolerance_m) {
+    if (!summary_.off_track) summary_.off_track_at_m = summary_.distance_m;
     summary_.off_track = true;
     summary_.max_off_track_m = std::max(summary_.max_off_track_m, excess);
   }

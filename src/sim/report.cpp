@@ -44,6 +44,7 @@ void fill_from_summary(RunReport& r, const Track& track, const LapSummary& s) {
   r.avg_speed_mps = s.avg_speed_mps;
   r.cone_hits = s.cone_hits;
   r.off_track = s.off_track;
+  r.off_track_at_m = s.off_track_at_m;
   r.stopped = s.stopped;
   r.cross_track_rms_m = s.cross_track_rms_m;
   r.cross_track_max_m = s.cross_track_max_m;
@@ -102,6 +103,7 @@ std::string to_json(const RunReport& r) {
   field("avg_speed_mps", number(r.avg_speed_mps));
   field("cone_hits", std::to_string(r.cone_hits));
   field("off_track", boolean(r.off_track));
+  field("off_track_at_m", r.off_track ? number(r.off_track_at_m) : std::string("null"));
   field("stopped", boolean(r.stopped));
   field("cross_track_rms_m", number(r.cross_track_rms_m));
   field("cross_track_max_m", number(r.cross_track_max_m));

@@ -43,6 +43,7 @@ struct LapSummary {
   std::vector<std::size_t> hit_cones;  ///< their indices in Track::cones
   bool off_track = false;
   double max_off_track_m = 0.0;      ///< deepest excursion past a boundary (0 when always inside)
+  double off_track_at_m = -1.0;      ///< driven distance when the kart first left the track (-1: never)
   double cross_track_rms_m = 0.0;
   double cross_track_max_m = 0.0;    ///< largest |cross-track error|
   bool stopped = false;              ///< at a standstill at the last sample

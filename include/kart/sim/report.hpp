@@ -28,6 +28,7 @@ struct RunReport {
   double avg_speed_mps = 0.0;
   int cone_hits = 0;
   bool off_track = false;
+  double off_track_at_m = -1.0;  ///< driven distance when it first left the track; -1 (null in JSON): never
   bool stopped = false;
   double cross_track_rms_m = 0.0;
   double cross_track_max_m = 0.0;

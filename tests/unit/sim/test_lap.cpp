@@ -176,9 +176,13 @@ TEST(LapEvaluatorTest, OpenTrackHasNoLapAndRunningPastTheEndIsOffTrack) {
   double time = 0.0;
   for (double x = 0.0; x <= 50.0; x += 0.1, time += 0.02) eval.add(time, {x, 0.0, 0.0}, 5.0, 0.0);
   EXPECT_FALSE(eval.summary().off_track);
+  EXPECT_EQ(eval.summary().off_track_at_m, -1.0);
   for (double x = 50.0; x <= 62.0; x += 0.1, time += 0.02) eval.add(time, {x, 0.0, 0.0}, 5.0, 0.0);
   EXPECT_EQ(eval.summary().laps_completed, 0);
   EXPECT_TRUE(eval.summary().off_track);
+  // It left when its footprint's centre (0.6 m ahead of the rear axle) was 0.5 m (the tolerance) past the
+  // corridor's end at x = 60 m: the axle at 59.9 m, 59.9 m driven.
+  EXPECT_NEAR(eval.summary().off_track_at_m, 59.9, 0.15);
   EXPECT_NEAR(eval.summary().progress_m, 60.0, 0.5);
 }
 
