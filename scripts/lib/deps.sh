@@ -24,7 +24,7 @@ KART_RUNTIME_PACKAGES=(
 KART_TEST_PACKAGES=(
   tshark clang libclang-rt-14-dev
   qemu-system-x86 linux-image-amd64 busybox-static can-utils cpio kmod
-  iproute2 podman debootstrap runc
+  iproute2 podman debootstrap runc docker.io docker-compose   # docker.io, docker-compose: container_docker
   openssl
   python3 valgrind   # scripts/soak (label soak); valgrind for its --massif
   xvfb                             # kart view's window under a virtual X server (test_view)

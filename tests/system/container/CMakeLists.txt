@@ -7,4 +7,13 @@ add_test(NAME container_lap
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_container_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/container-work)
 # DDS and the simulator's UDP run on the host's loopback (host network): not beside the test that measures it.
 set_tests_properties(container_lap PROPERTIES LABELS "system;container" SKIP_RETURN_CODE 77 TIMEOUT 4800
-                     RESOURCE_LOCK loopback_traffic ENVIRONMENT "KART_DOMAIN_ID=55")
+                     RESOURCE_LOCK loopback_traffic ENVIRONMENT "KART_DOMAIN_ID=55" FIXTURES_SETUP container_image)
+
+# The README's Docker commands with Docker's own engine (docker.io, docker-compose): container_lap's image moved
+# over from podman for the lap, and `docker build` of the same Dockerfile, its compiles served by the ccache podman
+# just filled (see run_docker_test.sh). After container_lap (the fixture; `ctest -R container_docker` runs it too).
+add_test(NAME container_docker
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_docker_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/docker-work)
+set_tests_properties(container_docker PROPERTIES LABELS "system;container" SKIP_RETURN_CODE 77 TIMEOUT 2400
+                     RESOURCE_LOCK loopback_traffic ENVIRONMENT "KART_DOMAIN_ID=56"
+                     FIXTURES_REQUIRED container_image)

@@ -20,7 +20,6 @@ IMAGE=${KART_CONTAINER_IMAGE:-localhost/kart-system-test:latest}
 BASE_IMAGE=docker.io/library/debian:bookworm
 DOMAIN=${KART_DOMAIN_ID:-55}
 LAP_TIMEOUT_S=${KART_CONTAINER_LAP_TIMEOUT_S:-600}
-SKIP=77
 # Verified on these machines: crun fails on hybrid cgroups, and runc needs explicit limits.
 RUNTIME=(--runtime runc)
 LIMITS=(--ulimit nofile=1024:1024 --ulimit nproc=4096:4096)
