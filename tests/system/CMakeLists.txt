@@ -2,7 +2,8 @@
 # participants in containers.
 kart_add_gtest(NAME test_laps SOURCES test_laps.cpp LIBS kart_test_support LABELS "system" TIMEOUT 1200)
 # UDP traffic on loopback: not at the same time as the test that measures loopback bytes.
-set_tests_properties(test_laps PROPERTIES RESOURCE_LOCK loopback_traffic)
+# It drives in real time too: not beside the container image's compile (realtime_quiet).
+set_tests_properties(test_laps PROPERTIES RESOURCE_LOCK "loopback_traffic;realtime_quiet")
 kart_add_gtest(NAME test_generalisation SOURCES test_generalisation.cpp LIBS kart_test_support LABELS "system" TIMEOUT 2400)
 set_tests_properties(test_generalisation PROPERTIES RESOURCE_LOCK loopback_traffic)
 # The simulator in lockstep against a stand-in stack that answers late (tags, not timing, pair answers).

@@ -3,11 +3,20 @@
 # The first run makes the base image (debootstrap, 4 min here) and builds `kart` inside the image: 55 min from nothing
 # on a busy 2-core machine, hence the timeout. Later runs reuse the base image and podman's layers (37 s when nothing
 # changed, 3-4 min when sources changed: ccache keeps the objects in a build cache).
+# The image first, in a test of its own: building is CPU and disk, not loopback, so it runs beside the lockstep
+# tests (COST puts it at the front of the queue), but not beside the ones that drive in real time
+# (RESOURCE_LOCK realtime_quiet, shared with them: a compile on both cores delays their commands past the watchdog).
+add_test(NAME container_image
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_container_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/container-work
+          --build-only)
+set_tests_properties(container_image PROPERTIES LABELS "system;container" SKIP_RETURN_CODE 77 TIMEOUT 4800
+                     COST 100000 RESOURCE_LOCK realtime_quiet FIXTURES_SETUP container_built)
 add_test(NAME container_lap
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_container_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/container-work)
 # DDS and the simulator's UDP run on the host's loopback (host network): not beside the test that measures it.
 set_tests_properties(container_lap PROPERTIES LABELS "system;container" SKIP_RETURN_CODE 77 TIMEOUT 4800
-                     RESOURCE_LOCK loopback_traffic ENVIRONMENT "KART_DOMAIN_ID=55" FIXTURES_SETUP container_image)
+                     RESOURCE_LOCK loopback_traffic ENVIRONMENT "KART_DOMAIN_ID=55" FIXTURES_REQUIRED container_built
+                     FIXTURES_SETUP container_image)
 
 # The README's Docker commands with Docker's own engine (docker.io, docker-compose): container_lap's image moved
 # over from podman for the lap, and `docker build` of the same Dockerfile, its compiles served by the ccache podman

@@ -2,7 +2,9 @@
 # The container system test: builds the image from docker/Dockerfile with podman, offline from any registry, and
 # drives a lockstep lap of the built-in track with each participant (planner, perception, driver) and the simulator
 # in a container of its own, all on the host's network and IPC namespaces, as docker/compose.yaml runs them.
-#   run_container_test.sh SRC WORKDIR
+#   run_container_test.sh SRC WORKDIR [--build-only]
+# --build-only stops after step 2 (ctest's `container_image`, which runs beside the lockstep tests: building is
+# CPU, not loopback); `container_lap` then finds the image in podman's store and its build is all cache hits.
 # Steps:
 #   1. the base image debian:bookworm: debootstrap --variant=minbase from the mirror of the machine's configured apt
 #      sources, imported into podman (kept there; the rootfs tarball is kept in WORKDIR), skipped when it exists;
@@ -14,8 +16,11 @@
 # (ctest's skip code) when podman, runc, debootstrap or root are missing.
 # Environment: KART_DOMAIN_ID (55), KART_CONTAINER_IMAGE (localhost/kart-system-test), KART_CONTAINER_LAP_TIMEOUT_S.
 set -u
-SRC=${1:?usage: run_container_test.sh SRC WORKDIR}
-WORK=${2:?usage: run_container_test.sh SRC WORKDIR}
+SRC=${1:?usage: run_container_test.sh SRC WORKDIR [--build-only]}
+WORK=${2:?usage: run_container_test.sh SRC WORKDIR [--build-only]}
+BUILD_ONLY=0
+TEST_NAME=container_lap
+if [ "${3:-}" = "--build-only" ]; then BUILD_ONLY=1; TEST_NAME=container_image; fi
 IMAGE=${KART_CONTAINER_IMAGE:-localhost/kart-system-test:latest}
 BASE_IMAGE=docker.io/library/debian:bookworm
 DOMAIN=${KART_DOMAIN_ID:-55}
@@ -26,7 +31,7 @@ LIMITS=(--ulimit nofile=1024:1024 --ulimit nproc=4096:4096)
 
 # shellcheck source=../../support/skip.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../../support/skip.sh"
-skip() { kart_skip container_lap "$* (scripts/test installs podman debootstrap runc; the test needs root)"; }
+skip() { kart_skip "$TEST_NAME" "$* (scripts/test installs podman debootstrap runc; the test needs root)"; }
 die() { echo "FAIL: $*"; exit 1; }
 t_start=$(date +%s)
 stage() { echo "== [$(( $(date +%s) - t_start )) s] $*"; }
@@ -97,6 +102,11 @@ if [ -n "$previous" ] && [ "$previous" != "$(podman image inspect -f '{{.Id}}' "
 fi
 grep -E 'STEP|Using cache' "$WORK/build.log" | sed 's/^/   /'
 podman image inspect -f '   image {{.Id}} {{.Size}} bytes' "$IMAGE" | cut -c1-60
+if [ "$BUILD_ONLY" -eq 1 ]; then
+  stage "image built"
+  echo "KART-CONTAINER-TEST: PASS (image built)"
+  exit 0
+fi
 
 # --- 3. the participants and the simulator, one container each ---------------------------------------------------
 # Two UDP ports on 127.0.0.1 nobody has bound (the LiDAR packets and the CAN-over-UDP bus), as `kart up` picks them.

@@ -3,4 +3,5 @@
 # tests/system/CMakeLists.txt with add_subdirectory(netns).
 kart_add_gtest(NAME test_netns SOURCES test_netns.cpp LIBS kart_test_support LABELS "system;netns" TIMEOUT 900)
 # The single-host baseline lap sends UDP on the host's loopback: not at the same time as the test that measures it.
-set_tests_properties(test_netns PROPERTIES RESOURCE_LOCK loopback_traffic)
+# It drives in real time too: not beside the container image's compile (realtime_quiet).
+set_tests_properties(test_netns PROPERTIES RESOURCE_LOCK "loopback_traffic;realtime_quiet")

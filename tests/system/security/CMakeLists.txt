@@ -3,4 +3,5 @@
 kart_add_gtest(NAME test_security SOURCES test_security.cpp LIBS kart_test_support kart_can kart_common
                LABELS "security" TIMEOUT 600)
 # UDP traffic on loopback: not at the same time as the test that measures loopback bytes.
-set_tests_properties(test_security PROPERTIES RESOURCE_LOCK loopback_traffic)
+# It drives in real time too: not beside the container image's compile (realtime_quiet).
+set_tests_properties(test_security PROPERTIES RESOURCE_LOCK "loopback_traffic;realtime_quiet")

@@ -3,5 +3,7 @@ if(TARGET kart-can-probe)
   add_test(NAME vm_socketcan
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vm_test.sh $<TARGET_FILE:kart-can-probe>
             ${CMAKE_SOURCE_DIR}/profiles/can/kart.dbc ${CMAKE_CURRENT_BINARY_DIR}/vm-work)
-  set_tests_properties(vm_socketcan PROPERTIES LABELS "system;vm" SKIP_RETURN_CODE 77 TIMEOUT 300)
+  # Its watchdog check times 150 ms inside an emulated VM: not beside the container image's compile.
+  set_tests_properties(vm_socketcan PROPERTIES LABELS "system;vm" SKIP_RETURN_CODE 77 TIMEOUT 300
+                       RESOURCE_LOCK realtime_quiet)
 endif()
