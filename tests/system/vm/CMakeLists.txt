@@ -3,7 +3,7 @@ if(TARGET kart-can-probe)
   add_test(NAME vm_socketcan
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vm_test.sh $<TARGET_FILE:kart-can-probe>
             ${CMAKE_SOURCE_DIR}/profiles/can/kart.dbc ${CMAKE_CURRENT_BINARY_DIR}/vm-work)
-  # Its watchdog check times 150 ms inside an emulated VM: not beside the container image's compile.
-  set_tests_properties(vm_socketcan PROPERTIES LABELS "system;vm" SKIP_RETURN_CODE 77 TIMEOUT 300
-                       RESOURCE_LOCK realtime_quiet)
+  # Its watchdog check times 150 ms (within 20 ms) inside an emulated VM: it runs alone (RUN_SERIAL, about 15 s).
+  # Beside test_generalisation it once took 175 ms in CI.
+  set_tests_properties(vm_socketcan PROPERTIES LABELS "system;vm" SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 endif()
