@@ -1,8 +1,8 @@
 # The container system test (label container): the image from docker/Dockerfile built with podman, and a lap with
 # every participant in a container of its own. Added by tests/system/CMakeLists.txt with add_subdirectory(container).
-# The first run makes the base image (debootstrap, 4 min here) and builds `kart` inside the image: 55 min from nothing
-# on a busy 2-core machine, hence the timeout. Later runs reuse the base image and podman's layers (37 s when nothing
-# changed, 3-4 min when sources changed: ccache keeps the objects in a build cache).
+# The first run makes the base image (debootstrap, 1.5 min here) and builds `kart` inside the image: 19.5 min from
+# nothing beside the other tests in CI, hence the timeout. Later runs reuse the base image and podman's layers (about
+# 40 s when nothing changed, 3-4 min when sources changed: ccache keeps the objects in a build cache).
 # The image first, in a test of its own: building is CPU and disk, not loopback, so it runs beside the lockstep
 # tests (COST puts it at the front of the queue), but not beside the ones that drive in real time
 # (RESOURCE_LOCK realtime_quiet, shared with them: a compile on both cores delays their commands past the watchdog).
