@@ -31,6 +31,8 @@ LIMITS=(--ulimit nofile=1024:1024 --ulimit nproc=4096:4096)
 
 # shellcheck source=../../support/skip.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../../support/skip.sh"
+# shellcheck source=ports.sh
+source "$(dirname "${BASH_SOURCE[0]}")/ports.sh"
 skip() { kart_skip "$TEST_NAME" "$* (scripts/test installs podman debootstrap runc; the test needs root)"; }
 die() { echo "FAIL: $*"; exit 1; }
 t_start=$(date +%s)
@@ -110,17 +112,7 @@ fi
 
 # --- 3. the participants and the simulator, one container each ---------------------------------------------------
 # Two UDP ports on 127.0.0.1 nobody has bound (the LiDAR packets and the CAN-over-UDP bus), as `kart up` picks them.
-free_udp_port() {
-  local port hex
-  while :; do
-    port=$(( 20000 + RANDOM % 30000 ))
-    hex=$(printf '%04X' "$port")
-    grep -q ":$hex " /proc/net/udp /proc/net/udp6 2>/dev/null || { echo "$port"; return; }
-  done
-}
-LIDAR_PORT=$(free_udp_port)
-CAN_PORT=$(free_udp_port)
-[ "$CAN_PORT" != "$LIDAR_PORT" ] || CAN_PORT=$(( LIDAR_PORT + 1 ))
+pick_sim_ports
 
 OUT=$WORK/out
 rm -rf "$OUT" && mkdir -p "$OUT" || die "cannot create $OUT"

@@ -61,6 +61,8 @@ DOCKER=/usr/bin/docker
 
 # shellcheck source-path=SCRIPTDIR source=../../support/skip.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../../support/skip.sh"
+# shellcheck source=ports.sh
+source "$(dirname "${BASH_SOURCE[0]}")/ports.sh"
 skip() { kart_skip container_docker "$* (scripts/test installs docker.io docker-compose podman; the test needs root)"; }
 die() { echo "FAIL: $*"; exit 1; }
 t_start=$(date +%s)
@@ -170,17 +172,7 @@ move_image "$BASE_IMAGE"
 dk tag "$PODMAN_IMAGE" kart || die "docker tag $PODMAN_IMAGE kart failed"
 
 # --- 3. the lap: docker/compose.yaml --------------------------------------------------------------------------
-free_udp_port() {
-  local port hex
-  while :; do
-    port=$(( 20000 + RANDOM % 30000 ))
-    hex=$(printf '%04X' "$port")
-    grep -q ":$hex " /proc/net/udp /proc/net/udp6 2>/dev/null || { echo "$port"; return; }
-  done
-}
-LIDAR_PORT=$(free_udp_port)
-CAN_PORT=$(free_udp_port)
-[ "$CAN_PORT" != "$LIDAR_PORT" ] || CAN_PORT=$(( LIDAR_PORT + 1 ))
+pick_sim_ports
 OUT=$WORK/out
 rm -rf "$OUT"; mkdir -p "$OUT" || die "cannot create $OUT"
 export KART_DOMAIN_ID=$DOMAIN KART_OUTPUT_DIR=$OUT KART_SIM_LIDAR_PORT=$LIDAR_PORT KART_SIM_CAN_PORT=$CAN_PORT
