@@ -410,15 +410,18 @@ Track parse_cone_csv(const std::string& text, const TrackLoadOptions& o, const s
   o.validate();
   Track track;
   bool have_start = false;
-  bool first = true;
   static const char* kColumns[] = {"tag", "x", "y", "direction", "x_variance", "y_variance", "xy_covariance"};
   for (const auto& [line_no, line] : content_lines(text)) {
     const std::vector<std::string> f = split_csv(line);
-    if (first && lower(f[0]) == "tag") {  // header row
-      first = false;
+    if (lower(f[0]) == "tag") {
+      // The header row. Several published EUFS layouts repeat it further down (files joined together): a row
+      // that names the columns in their order is a header wherever it stands; any other row starting "tag" is not.
+      bool header = f.size() <= 7;
+      for (std::size_t i = 0; header && i < f.size(); ++i) header = lower(f[i]) == kColumns[i];
+      if (!header)
+        throw TrackError(at_line(where, line_no, "a header row whose columns are not tag,x,y[,direction,...]"));
       continue;
     }
-    first = false;
     if (f.size() < 3)
       throw TrackError(at_line(where, line_no, "missing column: expected tag,x,y[,direction,...], got " +
                                                    std::to_string(f.size()) + " column(s)"));

@@ -258,7 +258,9 @@ TEST_F(Security, SecureLockstepRunDrivesAndPlainParticipantsSeeNothing) {
   EXPECT_GE(number(report, "frames"), 140) << "15 s at 10 Hz, every revolution answered by a command frame";
   EXPECT_LE(number(report, "frames_dropped"), 2);
   EXPECT_EQ(number(report, "cone_hits"), 0) << report;
-  EXPECT_GT(number(report, "distance_m"), 30.0) << report;
+  // When the kart did not move, what every participant said (the driver's counters of commands received and
+  // rejected, the watchdog's state, the matches each one saw) is what tells where the chain broke.
+  EXPECT_GT(number(report, "distance_m"), 30.0) << report << "\nkart up's log:\n" << up.err_text();
   std::printf("secure lockstep report:\n%s\n", report.c_str());
 }
 

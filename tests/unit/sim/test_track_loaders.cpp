@@ -190,6 +190,27 @@ TEST(TrackLoaderTest, MalformedConeCsvNamesTheLineAndReason) {
   EXPECT_NE(e.find("bad.txt:2: a second car_start"), std::string::npos) << e;
 }
 
+TEST(TrackLoaderTest, HeaderRepeatedInsideTheFileIsSkippedOtherTagRowsAreNot) {
+  // Published EUFS layouts joined from two files carry the header again in the middle.
+  const std::string full = ring_csv(40);
+  const std::string header = "tag,x,y,direction,x_variance,y_variance,xy_covariance\n";
+  const std::size_t mid = full.find('\n', full.size() / 2) + 1;
+  const std::string twice = full.substr(0, mid) + header + full.substr(mid);
+  const Track a = load_track_text(full, TrackFormat::cone_csv, {}, "ring");
+  const Track b = load_track_text(twice, TrackFormat::cone_csv, {}, "ring-twice");
+  EXPECT_EQ(a.cones.size(), b.cones.size());
+  EXPECT_DOUBLE_EQ(a.length_m, b.length_m);
+  // A shorter header (tag,x,y) is a header too, in any letter case.
+  EXPECT_EQ(load_track_text(full.substr(0, mid) + "TAG,X,Y\n" + full.substr(mid), TrackFormat::cone_csv, {}, "r")
+                .cones.size(),
+            a.cones.size());
+  // A row that starts with "tag" but names other columns is refused with its line.
+  std::string bad = full.substr(0, mid) + "tag,y,x\n" + full.substr(mid);
+  const std::size_t bad_line = static_cast<std::size_t>(std::count(full.begin(), full.begin() + mid, '\n')) + 1;
+  const std::string e = error_of(bad, TrackFormat::cone_csv);
+  EXPECT_NE(e.find("bad.txt:" + std::to_string(bad_line) + ": a header row whose columns"), std::string::npos) << e;
+}
+
 TEST(TrackLoaderTest, SidesThatCannotBeOrderedAreRejected) {
   // The left side has a 60 m hole: no walk along it reaches the far cones.
   std::string text = "car_start,0,0,0\n";
