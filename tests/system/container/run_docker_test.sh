@@ -3,8 +3,8 @@
 # docker-compose 1.29), beside container_lap, which builds the image with podman. Runs after container_lap.
 #   run_docker_test.sh SRC WORKDIR
 # Steps:
-#   1. a dockerd of its own: --data-root, --exec-root, the unix socket, pid file, config and key file all under
-#      WORKDIR/docker, with --iptables=false --ip-forward=false --ip-masq=false --bridge=none, so that it never
+#   1. a dockerd of its own: --data-root, config and key file under WORKDIR/docker, the unix socket, pid file and
+#      --exec-root under a short /run/kart-dockerd.<hash of that folder> (socket paths are limited to 107 bytes), with --iptables=false --ip-forward=false --ip-masq=false --bridge=none, so that it never
 #      touches a system docker, the firewall or the host's sysctls; waits for it by polling `docker info` (bounded);
 #   2. container_lap's podman image (and the debian:bookworm base it was built on) into this dockerd:
 #      `podman save | docker load`, tagged `kart`;
@@ -82,10 +82,12 @@ WORK=$(cd "$WORK" && pwd)
 
 # --- 1. the dockerd ---------------------------------------------------------------------------------------------
 D=$WORK/docker
-SOCK=$D/docker.sock
-# A unix socket path has at most 107 bytes; containerd's socket is the longest one under the exec root.
-[ ${#D} -le 60 ] || die "work folder path too long for the dockerd's sockets (${#D} > 60 characters): $D"
-mkdir -p "$D/data" "$D/exec" "$D/cli" "$D/bin" || die "cannot create $D"
+# The sockets (the dockerd's, and containerd's under the exec root) live under a short folder of their own: a unix
+# socket path has at most 107 bytes, and the build tree may be anywhere. Its name follows from D, so the daemons of
+# a run killed outright are found again by the next run.
+R=/run/kart-dockerd.$(printf '%s' "$D" | sha1sum | cut -c1-12)
+SOCK=$R/docker.sock
+mkdir -p "$D/data" "$D/cli" "$D/bin" "$R/exec" || die "cannot create $D and $R"
 # The daemon's trust key goes here rather than into /etc/docker (there is no command-line flag for it).
 printf '{"deprecated-key-path": "%s/key.json"}\n' "$D" > "$D/daemon.json"
 # Whatever runs `docker` (docker-compose's one-off containers) gets Debian's client, and talks to this dockerd only.
@@ -99,7 +101,7 @@ dk() { "$DOCKER" "$@"; }
 # under our own exec root, checked against the process's command line.
 ours() {  # pid file
   local pid
-  pid=$(cat "$1" 2>/dev/null) && [ -n "$pid" ] && grep -qF "$D" "/proc/$pid/cmdline" 2>/dev/null && echo "$pid"
+  pid=$(cat "$1" 2>/dev/null) && [ -n "$pid" ] && grep -qF "$R" "/proc/$pid/cmdline" 2>/dev/null && echo "$pid"
 }
 stop_pid() {  # pid, seconds
   local pid=$1 i
@@ -110,10 +112,10 @@ stop_pid() {  # pid, seconds
 }
 stop_dockerd() {
   local pid
-  pid=$(ours "$D/docker.pid") && stop_pid "$pid" 30
-  pid=$(ours "$D/exec/containerd/containerd.pid") && stop_pid "$pid" 10
+  pid=$(ours "$R/docker.pid") && stop_pid "$pid" 30
+  pid=$(ours "$R/exec/containerd/containerd.pid") && stop_pid "$pid" 10
   # What a stopped dockerd leaves mounted under its folders (its network namespace, exec/netns/default, always).
-  awk -v d="$D/" 'index($2, d) == 1 { print $2 }' /proc/self/mounts | sort -r |
+  awk -v d="$D/" -v r="$R/" 'index($2, d) == 1 || index($2, r) == 1 { print $2 }' /proc/self/mounts | sort -r |
     while read -r m; do umount "$m" 2>/dev/null; done
   return 0
 }
@@ -136,7 +138,7 @@ trap cleanup EXIT
 trap 'exit 1' INT TERM HUP
 
 stage "dockerd $($DOCKER --version | sed 's/^Docker version //'), data root $D/data (log: $D/dockerd.log)"
-"$DOCKERD" --data-root "$D/data" --exec-root "$D/exec" -H "unix://$SOCK" --pidfile "$D/docker.pid" \
+"$DOCKERD" --data-root "$D/data" --exec-root "$R/exec" -H "unix://$SOCK" --pidfile "$R/docker.pid" \
   --config-file "$D/daemon.json" --iptables=false --ip-forward=false --ip-masq=false --bridge=none \
   > "$D/dockerd.log" 2>&1 &
 DOCKERD_PID=$!
