@@ -133,6 +133,8 @@ cleanup() {
     [ -z "$left" ] || dk rm -f $left >/dev/null 2>&1
   fi
   stop_dockerd
+  # Sockets and pid files only (the data root stays in WORKDIR); nothing is mounted there any more.
+  awk -v r="$R/" 'index($2, r) == 1 { found = 1 } END { exit !found }' /proc/self/mounts || rm -rf "$R"
 }
 trap cleanup EXIT
 trap 'exit 1' INT TERM HUP
