@@ -21,10 +21,19 @@ sim:
     slope_y_deg: 0.0
   lap:                          # a cone is touched where the simulated cone stands: its body and base plate
     off_track_tolerance_m: 0.5
-  generator:
+  generator:                    # --track generated:SEED, kart tracks (tall kart cones)
     length_m: 434.2
     min_width_m: 4.0
     max_width_m: 7.0
     min_radius_m: 5.0
+    cone_spacing_m: 2.0           # each track draws its spacing in [cone_spacing_m, cone_spacing_max_m]
+    cone_spacing_max_m: 5.0
+    hairpins: 2
+  generator_fs:                 # --track generated-fs:SEED, Formula Student rules (small 0.325 m cones)
+    length_m: 350.0
+    min_width_m: 3.0
+    max_width_m: 5.0
+    min_radius_m: 3.0             # a 3 m wide hairpin is then 9 m across its outer boundary
     cone_spacing_m: 3.0
+    cone_spacing_max_m: 5.0
     hairpins: 2

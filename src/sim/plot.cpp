@@ -188,6 +188,19 @@ PlotImage render_lap_plot(const Track& track, const LapSummary& summary, const P
     t2 += fmt("   avg %.2f m/s", summary.avg_speed_mps) + "   cone hits " + std::to_string(summary.cone_hits) +
           (summary.off_track ? "   OFF TRACK" : "") + fmt("   cross-track rms %.2f m", summary.cross_track_rms_m);
     text(img, t2, {ml, 56}, 0.5);
+    if (options.limit_lap_s > 0) {
+      std::string t3 = fmt("centreline limit %.2f s from standstill", options.limit_lap_s);
+      if (track.has_lap) t3 += fmt(", %.2f s flying", options.limit_flying_lap_s);
+      if (!summary.lap_times_s.empty()) {
+        t3 += "   laps at";
+        for (std::size_t i = 0; i < summary.lap_times_s.size() && i < 12; ++i) {
+          const double limit = i == 0 ? options.limit_lap_s : options.limit_flying_lap_s;
+          t3 += fmt(" %.0f%%", 100.0 * limit / summary.lap_times_s[i]);
+        }
+        t3 += " of it";
+      }
+      text(img, t3, {ml, 78}, 0.5);
+    }
   }
 
   // Speed along the path.

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "kart/sim/limit_lap.hpp"
+
 namespace kart::sim {
 namespace {
 
@@ -79,6 +81,18 @@ std::string json_quote(const std::string& text) {
   return out;
 }
 
+void fill_track_and_limit(RunReport& r, const Track& track, const VehicleParams& vehicle) {
+  r.track_width_min_m = track.min_width_m();
+  r.track_width_max_m = track.max_width_m();
+  r.cone_spacing_m = track.median_cone_spacing_m();
+  const CentrelineLimit limit = centreline_limit(track, vehicle);
+  r.centreline_limit_lap_s = limit.standing_lap_s;
+  r.centreline_limit_flying_lap_s = limit.flying_lap_s;
+  r.limit_fractions.clear();
+  for (std::size_t i = 0; i < r.lap_times_s.size(); ++i)
+    r.limit_fractions.push_back(limit_fraction(limit, r.lap_times_s[i], i == 0));
+}
+
 std::string to_json(const RunReport& r) {
   std::string o = "{\n";
   auto field = [&](const char* key, const std::string& value, bool last = false) {
@@ -94,12 +108,19 @@ std::string to_json(const RunReport& r) {
   field("lockstep", boolean(r.lockstep));
   field("has_lap", boolean(r.has_lap));
   field("track_length_m", number(r.track_length_m));
+  field("track_width_m", "{\"min\": " + number(r.track_width_min_m) + ", \"max\": " + number(r.track_width_max_m) + "}");
+  field("cone_spacing_m", number(r.cone_spacing_m));
+  field("centreline_limit_lap_s", number(r.centreline_limit_lap_s));
+  field("centreline_limit_flying_lap_s", number(r.centreline_limit_flying_lap_s));
   field("laps_requested", std::to_string(r.laps_requested));
   field("laps_completed", std::to_string(r.laps_completed));
   std::string laps = "[";
   for (std::size_t i = 0; i < r.lap_times_s.size(); ++i) laps += (i ? ", " : "") + number(r.lap_times_s[i]);
   laps += "]";
   field("lap_times_s", laps);
+  std::string fractions = "[";
+  for (std::size_t i = 0; i < r.limit_fractions.size(); ++i) fractions += (i ? ", " : "") + number(r.limit_fractions[i]);
+  field("limit_fractions", fractions + "]");
   field("avg_speed_mps", number(r.avg_speed_mps));
   field("cone_hits", std::to_string(r.cone_hits));
   field("off_track", boolean(r.off_track));

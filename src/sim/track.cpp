@@ -169,6 +169,22 @@ double Track::max_width_m() const {
   return w;
 }
 
+double Track::median_cone_spacing_m() const {
+  std::vector<double> nearest;
+  for (std::size_t i = 0; i < cones.size(); ++i) {
+    const Cone& a = cones[i];
+    if (a.kind != ConeKind::left && a.kind != ConeKind::right) continue;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < cones.size(); ++k)
+      if (k != i && cones[k].kind == a.kind)
+        best = std::min(best, std::hypot(cones[k].x_m - a.x_m, cones[k].y_m - a.y_m));
+    if (std::isfinite(best)) nearest.push_back(best);
+  }
+  if (nearest.empty()) return 0.0;
+  std::nth_element(nearest.begin(), nearest.begin() + static_cast<long>(nearest.size() / 2), nearest.end());
+  return nearest[nearest.size() / 2];
+}
+
 namespace geometry {
 
 double polyline_length(const std::vector<Point2>& pl, bool closed) {

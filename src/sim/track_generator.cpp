@@ -89,20 +89,42 @@ void TrackGeneratorParams::validate() const {
   config::require_that(length_m >= 60.0 && length_m <= 5000.0, w, "length_m", "must be in [60, 5000] m");
   config::require_that(min_width_m >= 2.0 && max_width_m >= min_width_m && max_width_m <= 20.0, w,
                        "min_width_m/max_width_m", "need 2 <= min_width_m <= max_width_m <= 20 m");
-  config::require_that(min_radius_m >= 2.5 && min_radius_m > max_width_m / 2.0 + 0.5, w, "min_radius_m",
-                       "must be at least 2.5 m and exceed half the largest width by 0.5 m");
+  config::require_that(min_radius_m >= 2.5 && min_radius_m >= max_width_m / 2.0 + 0.5, w, "min_radius_m",
+                       "must be at least 2.5 m and exceed half the largest width by at least 0.5 m");
   config::require_that(cone_spacing_m >= 0.5 && cone_spacing_m <= 10.0, w, "cone_spacing_m", "must be in [0.5, 10] m");
+  config::require_that(cone_spacing_max_m >= cone_spacing_m && cone_spacing_max_m <= 10.0, w, "cone_spacing_max_m",
+                       "must be in [cone_spacing_m, 10] m");
   config::require_that(hairpins >= 0 && hairpins <= 8, w, "hairpins", "must be in [0, 8]");
   config::require_that(max_attempts >= 1 && max_attempts <= 100000, w, "max_attempts", "must be in [1, 100000]");
 }
 
-TrackGeneratorParams load_track_generator_params(config::Reader& r) {
+TrackGeneratorParams track_family_defaults(TrackFamily family) {
   TrackGeneratorParams p;
+  if (family == TrackFamily::kart) {
+    p.cone_spacing_m = 2.0;
+    p.cone_spacing_max_m = 5.0;
+    return p;
+  }
+  // Formula Student: tracks at least 3 m wide, cones at most 5 m apart along a boundary, hairpins of at least 9 m
+  // outer diameter (a 3 m wide hairpin around a 3 m centreline radius).
+  p.length_m = 350.0;
+  p.min_width_m = 3.0;
+  p.max_width_m = 5.0;
+  p.min_radius_m = 3.0;
+  p.cone_spacing_m = 3.0;
+  p.cone_spacing_max_m = 5.0;
+  p.hairpins = 2;
+  return p;
+}
+
+TrackGeneratorParams load_track_generator_params(config::Reader& r, TrackGeneratorParams defaults) {
+  TrackGeneratorParams p = defaults;
   r.get("length_m", p.length_m);
   r.get("min_width_m", p.min_width_m);
   r.get("max_width_m", p.max_width_m);
   r.get("min_radius_m", p.min_radius_m);
   r.get("cone_spacing_m", p.cone_spacing_m);
+  r.get("cone_spacing_max_m", p.cone_spacing_max_m);
   r.get("hairpins", p.hairpins);
   r.get("max_attempts", p.max_attempts);
   r.finish();
@@ -159,7 +181,8 @@ Track generate_track(const TrackGeneratorParams& params, std::uint64_t seed) {
         width[i] = mid + half * (0.65 * std::sin(m1 * x + p1) + 0.35 * std::sin(m2 * x + p2));
       }
       start_on_straight(centre, width);
-      Track t = assemble(centre, width, params.cone_spacing_m);
+      const double spacing = rng.uniform(params.cone_spacing_m, params.cone_spacing_max_m);
+      Track t = assemble(centre, width, spacing);
       if (!boundaries_valid(t)) break;  // crossing: a new sub-seed rather than a softer copy
       t.name = "generated-" + std::to_string(seed);
       return t;

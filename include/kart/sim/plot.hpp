@@ -14,6 +14,8 @@ struct PlotOptions {
   int width_px = 1400;          ///< image width; the height follows the track's aspect ratio
   int speed_panel_px = 260;     ///< height of the speed panel (0: none)
   std::string title;            ///< first title line; lap times are added to it
+  double limit_lap_s = 0.0;         ///< the centreline limit from standstill (0: not shown) ...
+  double limit_flying_lap_s = 0.0;  ///< ... and flying; each lap is shown as its fraction of the limit
 };
 
 /// An 8-bit BGR image, row-major.

@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "kart/common/vehicle.hpp"
 #include "kart/sim/lap.hpp"
 
 namespace kart::sim {
@@ -22,6 +23,12 @@ struct RunReport {
   bool lockstep = false;
   bool has_lap = false;
   double track_length_m = 0.0;
+  double track_width_min_m = 0.0;  ///< narrowest and widest corridor along the centreline
+  double track_width_max_m = 0.0;
+  double cone_spacing_m = 0.0;     ///< median distance from a boundary cone to the nearest cone of its kind
+  double centreline_limit_lap_s = 0.0;         ///< the vehicle's limits along the centreline, from standstill
+  double centreline_limit_flying_lap_s = 0.0;  ///< the same, a flying lap (closed tracks)
+  std::vector<double> limit_fractions;         ///< per completed lap: limit lap time / lap time (1 = at the limit)
   int laps_requested = 0;
   int laps_completed = 0;
   std::vector<double> lap_times_s;
@@ -47,6 +54,9 @@ struct RunReport {
 /// Copies the lap evaluation into the report (laps, times, speed, hits, off-track, errors, distance, stopped).
 void fill_from_summary(RunReport& report, const Track& track, const LapSummary& summary);
 
+/// The track's widths and cone spacing, its centreline limit for this vehicle and each lap's fraction of it
+/// (call after fill_from_summary).
+void fill_track_and_limit(RunReport& report, const Track& track, const VehicleParams& vehicle);
 /// JSON text (an object, keys in a fixed order, non-finite numbers as null).
 std::string to_json(const RunReport& report);
 /// Writes to_json() to a file; throws std::runtime_error when it cannot.

@@ -82,6 +82,9 @@ struct Track {
   /// Smallest and largest total corridor width (left + right) over the centreline.
   double min_width_m() const;
   double max_width_m() const;
+  /// Median distance from a boundary cone (left or right) to the nearest cone of the same side; 0 with fewer
+  /// than two such cones.
+  double median_cone_spacing_m() const;
 };
 
 /// Builds cones-free geometry helpers shared by the loaders and the generator.

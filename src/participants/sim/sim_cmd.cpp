@@ -56,7 +56,8 @@ struct SimConfig {
   SessionParams session;
   std::string cone_shape = "auto";
   bool auto_arm = true;
-  sim::TrackGeneratorParams generator;
+  sim::TrackGeneratorParams generator = sim::track_family_defaults(sim::TrackFamily::kart);
+  sim::TrackGeneratorParams generator_fs = sim::track_family_defaults(sim::TrackFamily::formula_student);
   sim::TrackLoadOptions track;
 };
 
@@ -103,7 +104,11 @@ SimConfig load_sim_config(const std::string& path) {
   }
   if (r.has("generator")) {
     auto g = r.child("generator");
-    c.generator = sim::load_track_generator_params(g);
+    c.generator = sim::load_track_generator_params(g, c.generator);
+  }
+  if (r.has("generator_fs")) {
+    auto g = r.child("generator_fs");
+    c.generator_fs = sim::load_track_generator_params(g, c.generator_fs);
   }
   if (r.has("track")) {
     auto t = r.child("track");
@@ -127,15 +132,21 @@ sim::Track load_track(const std::string& spec, const SimConfig& c, bool& kart_co
     kart_cones = true;
     return sim::builtin_track();
   }
-  if (spec.rfind("generated:", 0) == 0) {
-    kart_cones = true;
+  for (const bool fs : {false, true}) {
+    const std::string prefix = fs ? "generated-fs:" : "generated:";
+    if (spec.rfind(prefix, 0) != 0) continue;
+    kart_cones = !fs;  // the Formula Student family has the rules' small cones
+    const std::string digits = spec.substr(prefix.size());
     std::uint64_t seed = 0;
+    std::size_t used = 0;
     try {
-      seed = std::stoull(spec.substr(10));
+      seed = std::stoull(digits, &used);
     } catch (const std::exception&) {
-      throw cli::UsageError("--track generated:SEED needs a number, got '" + spec + "'");
+      used = 0;
     }
-    sim::Track t = sim::generate_track(c.generator, seed);
+    if (digits.empty() || used != digits.size() || digits[0] == '-' || digits[0] == '+')
+      throw cli::UsageError("--track " + prefix + "SEED needs a whole number, got '" + spec + "'");
+    sim::Track t = sim::generate_track(fs ? c.generator_fs : c.generator, seed);
     t.name = spec;
     return t;
   }
@@ -257,6 +268,8 @@ int run(const Options& o) {
   if (!o.plot.empty()) {
     sim::PlotOptions po;
     po.title = track.name + " - " + o.mode + " mode, " + (o.lockstep ? "lockstep" : "real time");
+    po.limit_lap_s = report.centreline_limit_lap_s;
+    po.limit_flying_lap_s = report.centreline_limit_flying_lap_s;
     sim::write_lap_plot(track, session.summary(), o.plot, po);
   }
   std::printf("result: %s\n", report.result.c_str());
@@ -265,6 +278,13 @@ int run(const Options& o) {
   std::printf("\navg speed %.2f m/s, distance %.1f m, cone hits %d, off track %s, cross-track rms %.2f m (max %.2f m)\n",
               report.avg_speed_mps, report.distance_m, report.cone_hits, report.off_track ? "yes" : "no",
               report.cross_track_rms_m, report.cross_track_max_m);
+  std::printf("track %.1f m, %.1f-%.1f m wide, cones %.1f m apart; centreline limit %.2f s from standstill, %.2f s "
+              "flying",
+              report.track_length_m, report.track_width_min_m, report.track_width_max_m, report.cone_spacing_m,
+              report.centreline_limit_lap_s, report.centreline_limit_flying_lap_s);
+  for (std::size_t i = 0; i < report.limit_fractions.size(); ++i)
+    std::printf("%s %.0f%%", i ? "," : "; laps at", 100.0 * report.limit_fractions[i]);
+  std::printf("\n");
   std::printf("latency sensor->command p50 %.2f ms, p99 %.2f ms over %zu frames; %lld frames, %lld dropped; "
               "sim %.1f s in %.1f s wall\n",
               report.latency.p50_ms, report.latency.p99_ms, report.latency.samples, report.frames,
@@ -290,7 +310,8 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       sub.add_option("--lidar-config", o->lidar_config, "the driver's LiDAR parameters (for the cut azimuth)");
       sub.add_option("--can-config", o->can_config, "the driver's CAN parameters (for the database)");
       sub.add_option("--track", o->track,
-                     "track file (EUFS/FSDS cone CSV, FSSIM YAML, centreline CSV) or generated:SEED; default built-in");
+                     "track file (EUFS/FSDS cone CSV, FSSIM YAML, centreline CSV), generated:SEED (kart tracks) or "
+                     "generated-fs:SEED (Formula Student rules); default built-in");
       sub.add_option("--laps", o->laps, "laps to drive")->capture_default_str()->check(CLI::Range(1, 1000));
       sub.add_flag("--lockstep", o->lockstep, "wait for the command of each revolution before advancing");
       sub.add_option("--mode", o->mode, "the planner's mode, for the report")->capture_default_str();

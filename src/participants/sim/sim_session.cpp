@@ -326,6 +326,7 @@ sim::RunReport Session::run(const std::function<bool()>& stop,
   sim::RunReport r;
   sim::fill_from_summary(r, track_, eval_.summary());
   r.final_cone_clearance_m = eval_.final_cone_clearance_m();
+  sim::fill_track_and_limit(r, track_, vehicle_);
   r.lockstep = p_.lockstep;
   r.laps_requested = p_.laps;
   r.sim_time_s = model_.time_s();

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "kart/sim/track_generator.hpp"
@@ -36,6 +37,7 @@ TEST(TrackGeneratorTest, TwentySeedsMeetTheConstraints) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     TrackGeneratorParams p;
     p.cone_spacing_m = 2.0 + static_cast<double>(seed % 3);  // 2, 3, 4 m
+    p.cone_spacing_max_m = p.cone_spacing_m;
     p.hairpins = static_cast<int>(seed % 4);
     const Track t = generate_track(p, seed);
     EXPECT_TRUE(t.has_lap);
@@ -63,6 +65,42 @@ TEST(TrackGeneratorTest, TwentySeedsMeetTheConstraints) {
   }
 }
 
+TEST(TrackGeneratorTest, FamiliesFollowTheirRules) {
+  for (TrackFamily family : {TrackFamily::kart, TrackFamily::formula_student}) {
+    const TrackGeneratorParams p = track_family_defaults(family);
+    const bool fs = family == TrackFamily::formula_student;
+    SCOPED_TRACE(fs ? "formula student" : "kart");
+    // Formula Student: at least 3 m wide, cones at most 5 m apart, hairpins of at least 9 m outer diameter.
+    if (fs) {
+      EXPECT_EQ(p.min_width_m, 3.0);
+      EXPECT_EQ(p.cone_spacing_max_m, 5.0);
+      EXPECT_GE(2 * (p.min_radius_m + p.min_width_m / 2), 9.0);
+    } else {
+      EXPECT_EQ(p.cone_spacing_m, 2.0);
+      EXPECT_EQ(p.cone_spacing_max_m, 5.0);
+    }
+    double sparsest = 0.0, densest = 1e9;
+    for (std::uint64_t seed = 500; seed < 520; ++seed) {
+      SCOPED_TRACE("seed " + std::to_string(seed));
+      const Track t = generate_track(p, seed);
+      EXPECT_GE(t.min_width_m(), p.min_width_m - 1e-9);
+      EXPECT_LE(t.max_width_m(), p.max_width_m + 1e-9);
+      EXPECT_GE(geometry::min_radius_m(centre_points(t), true, 2), p.min_radius_m);
+      EXPECT_FALSE(geometry::polylines_intersect(t.left_boundary, true, t.right_boundary, true));
+      // One spacing per track, inside the family's range (the resampling of a closed boundary rounds it).
+      std::vector<double> g = cone_gaps(t, ConeKind::left);
+      std::sort(g.begin(), g.end());
+      const double median = g[g.size() / 2];
+      EXPECT_GE(median, 0.97 * p.cone_spacing_m);
+      EXPECT_LE(g.back(), 1.03 * p.cone_spacing_max_m);
+      sparsest = std::max(sparsest, median);
+      densest = std::min(densest, median);
+    }
+    // Twenty tracks spread over the range.
+    EXPECT_GT(sparsest - densest, 0.5 * (p.cone_spacing_max_m - p.cone_spacing_m));
+  }
+}
+
 TEST(TrackGeneratorTest, SameSeedSameTrackOtherSeedOtherTrack) {
   const TrackGeneratorParams p;
   const Track a = generate_track(p, 7), b = generate_track(p, 7), c = generate_track(p, 8);
@@ -83,6 +121,9 @@ TEST(TrackGeneratorTest, BadParamsAreRejected) {
   EXPECT_THROW(generate_track(p, 1), kart::config::ConfigError);
   p = {};
   p.max_width_m = 3.0;
+  EXPECT_THROW(p.validate(), kart::config::ConfigError);
+  p = {};
+  p.cone_spacing_max_m = p.cone_spacing_m - 0.5;  // a range upside down
   EXPECT_THROW(p.validate(), kart::config::ConfigError);
   auto r = kart::config::Reader::from_string("length_m: 300\nhairpins: 3\ncone_spacing_m: 2.5\n");
   const TrackGeneratorParams q = load_track_generator_params(r);
