@@ -8,7 +8,8 @@ namespace {
 constexpr Addition kAll[kAdditionCount] = {
     Addition::fast_ground,       Addition::tuned_blur,      Addition::cone_normalise, Addition::cone_links,
     Addition::valley,            Addition::blind_zone_memory, Addition::turning_expansion,
-    Addition::speed_lookahead,   Addition::speed_policy,    Addition::dead_end_stop,  Addition::grid_checks};
+    Addition::speed_lookahead,   Addition::speed_policy,    Addition::dead_end_stop,  Addition::grid_checks,
+    Addition::confirmed_corridor};
 
 std::string names_list() {
   std::string s;
@@ -30,6 +31,7 @@ const char* name(Addition a) {
     case Addition::speed_policy: return "speed-policy";
     case Addition::dead_end_stop: return "dead-end-stop";
     case Addition::grid_checks: return "grid-checks";
+    case Addition::confirmed_corridor: return "confirmed-corridor";
   }
   return "?";
 }
@@ -47,6 +49,7 @@ const char* description(Addition a) {
     case Addition::speed_policy: return "planner: speed from curvature, cost and acceleration limits, not constant";
     case Addition::dead_end_stop: return "planner: a controlled stop before a blocked path (wall, upside-down U)";
     case Addition::grid_checks: return "planner: stop on an empty, degraded or mostly unknown grid, or no boundary";
+    case Addition::confirmed_corridor: return "planner: speed that stops short of where a boundary is not seen on both sides";
   }
   return "?";
 }

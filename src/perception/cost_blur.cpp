@@ -76,8 +76,11 @@ struct CostBlur::Impl {
   cv::Mat all_labels, all_stats, all_centroids;
   std::array<Cone, kMaxCones> grid_cones{};
   std::array<std::array<int, 2>, kMaxCones> nearest{};
+  std::array<std::array<int, 2>, kMaxCones> pair{};
   std::vector<std::uint32_t> linked_cells;
   std::vector<float> linked_weights;
+  /// Links of the boundary-pair rule alone (row0, col0, row1, col1 in cells): drawn on the cost after the blur.
+  std::vector<cv::Vec4d> thin_links;
 
   TrackEstimate estimate(const cv::Mat& occ8);
   int add_links(const cv::Mat& occ8, const std::vector<std::uint32_t>& occupied, double max_link_m, double sx,
@@ -210,6 +213,7 @@ TrackEstimate CostBlur::Impl::estimate(const cv::Mat& occ8) {
 
 int CostBlur::Impl::add_links(const cv::Mat& occ8, const std::vector<std::uint32_t>& occupied, double max_link_m,
                               double sx, double sy) {
+  thin_links.clear();
   linked_cells.assign(occupied.begin(), occupied.end());
   linked_weights.assign(weights.begin(), weights.end());
   const int n_labels = cv::connectedComponentsWithStats(occ8, all_labels, all_stats, all_centroids, 8, CV_32S);
@@ -250,16 +254,64 @@ int CostBlur::Impl::add_links(const cv::Mat& occ8, const std::vector<std::uint32
     }
     nearest[i] = {n1, n2};
   }
+  // The boundary pair of each cone: two cones on nearly opposite sides of it (see BlurParams::link_pair_max_m).
+  const double pair_cells = params.link_pair_max_m / resolution_m;
+  const double pair_cos = std::cos(params.link_pair_min_angle_deg * kTwoPi / 360.0);
+  for (int i = 0; i < n; ++i) {
+    pair[i] = {-1, -1};
+    if (pair_cells <= 0.0) continue;
+    // Candidates: the cones within reach (a boundary cone has a handful).
+    constexpr int kMaxCandidates = 16;
+    int cand[kMaxCandidates];
+    double cr[kMaxCandidates], cc[kMaxCandidates], cd[kMaxCandidates];
+    int k = 0;
+    for (int a = 0; a < n && k < kMaxCandidates; ++a) {
+      if (a == i) continue;
+      const double ar = grid_cones[a].fwd_m - grid_cones[i].fwd_m, ac = grid_cones[a].left_m - grid_cones[i].left_m;
+      const double da = std::sqrt(ar * ar + ac * ac);
+      if (da > pair_cells || da < 1.0) continue;
+      cand[k] = a, cr[k] = ar, cc[k] = ac, cd[k] = da;
+      ++k;
+    }
+    double best = 1e18;
+    for (int a = 0; a < k; ++a)
+      for (int b = a + 1; b < k; ++b) {
+        if (cd[a] + cd[b] >= best) continue;
+        if (cr[a] * cr[b] + cc[a] * cc[b] > pair_cos * cd[a] * cd[b]) continue;  // not opposite enough
+        best = cd[a] + cd[b];
+        pair[i] = {cand[a], cand[b]};
+      }
+  }
+  const auto picks = [&](int i, int j) { return pair[i][0] == j || pair[i][1] == j; };
+  const auto pair_link = [&](int i, int j) {
+    // i picked j, and j picked i or has no pair (the last cone of a boundary in view).
+    return picks(i, j) && (picks(j, i) || pair[j][0] < 0);
+  };
   const double max_cells = max_link_m / resolution_m;
   int links = 0;
   for (int i = 0; i < n; ++i) {
-    for (int j : nearest[i]) {
-      if (j <= i) continue;  // each pair once (and -1: none)
-      if (nearest[j][0] != i && nearest[j][1] != i) continue;  // not mutual
+    for (int j = 0; j < n; ++j) {
+      if (j <= i) continue;  // each pair once
+      // The mutual-nearest rule, vetoed where a boundary pair says otherwise: a cone with a pair is joined to its
+      // pair only (mutual nearest cones across a track narrower than its spacing are not a boundary).
+      const bool vetoed = (pair[i][0] >= 0 && !picks(i, j)) || (pair[j][0] >= 0 && !picks(j, i));
+      const bool near_pair = !vetoed && (nearest[i][0] == j || nearest[i][1] == j) &&
+                             (nearest[j][0] == i || nearest[j][1] == i);
+      const double lr = grid_cones[j].fwd_m - grid_cones[i].fwd_m, lc = grid_cones[j].left_m - grid_cones[i].left_m;
+      const bool short_enough = lr * lr + lc * lc <= max_cells * max_cells;
+      if (!(near_pair && short_enough) && !pair_link(i, j) && !pair_link(j, i)) continue;
+      if (!(near_pair && short_enough)) {
+        // A pair link may run across the rows at any spacing up to 5.5 m: blurred with the kernel's width along
+        // the rows (2 m and more at a 5 m spacing) it would be a wall as thick as that and close a 3-5 m corridor
+        // beside it. It is drawn after the blur instead, as thick as a cone's blur across the rows.
+        thin_links.push_back({grid_cones[i].fwd_m, grid_cones[i].left_m, grid_cones[j].fwd_m, grid_cones[j].left_m});
+        ++links;
+        continue;
+      }
       const double r0 = grid_cones[i].fwd_m, c0 = grid_cones[i].left_m;
       const double dr = grid_cones[j].fwd_m - r0, dc = grid_cones[j].left_m - c0;
       const double len = std::sqrt(dr * dr + dc * dc);
-      if (len > max_cells || len < 1.0) continue;
+      if (len < 1.0) continue;
       // The two cones alone give 2 * peak * exp(-len^2 q / 8) at the link's middle, q = u' S^-1 u for the blur's
       // covariance S (sy^2 along the rows, sx^2 across) and the link's direction u: enough along the rows, where
       // the blur is wide, too little across them. The link adds what is missing up to link_cost; a line of
@@ -389,6 +441,7 @@ void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_
   } else {
     std::fill(m.weights.begin(), m.weights.end(), 1.f);
   }
+  m.thin_links.clear();
   if (auto_tune && switches.links && p.link_cones) {
     const double max_link_m = std::min({p.link_spacing_gain * result.cone_spacing_m,
                                         p.link_width_fraction * result.track_width_m, p.link_max_m});
@@ -408,6 +461,16 @@ void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_
       const float v = std::min(100.f, std::max(0.f, src[c] * gain) + 0.5f);
       dst[c] = static_cast<std::int8_t>(v);
     }
+  }
+  if (!m.thin_links.empty()) {
+    // As thick as a cone's blur across the rows (two sigmas), at the link's cost.
+    cv::Mat cost(m.rows, m.cols, CV_8SC1, cost_out);
+    const int thickness = std::max(1, static_cast<int>(std::lround(2.0 * sx)));
+    const double value = std::min(100.0, p.link_cost);
+    for (const cv::Vec4d& l : m.thin_links)
+      cv::line(cost, cv::Point(static_cast<int>(std::lround(l[1])), static_cast<int>(std::lround(l[0]))),
+               cv::Point(static_cast<int>(std::lround(l[3])), static_cast<int>(std::lround(l[2]))), cv::Scalar(value),
+               thickness, cv::LINE_8);
   }
   if (!switches.valley || p.valley_cost <= 0.0) return;
   // The valley term: a wide isotropic blur. A cone's weight (1 with normalisation) peaks at g; a line of cones

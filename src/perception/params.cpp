@@ -80,6 +80,10 @@ void PerceptionParams::validate() const {
   require_that(blur.link_width_fraction > 0.0 && blur.link_width_fraction < 1.0, w, "blur.link_width_fraction",
                "must be in (0, 1): a link must never reach across the track");
   require_that(blur.link_max_m > 0.0 && blur.link_max_m <= 10.0, w, "blur.link_max_m", "must be in (0, 10] m");
+  require_that(blur.link_pair_max_m >= 0.0 && blur.link_pair_max_m <= 10.0, w, "blur.link_pair_max_m",
+               "must be in [0, 10] m (0: off)");
+  require_that(blur.link_pair_min_angle_deg >= 120.0 && blur.link_pair_min_angle_deg <= 180.0, w,
+               "blur.link_pair_min_angle_deg", "must be in [120, 180] deg");
   require_that(memory.lowest_beam_deg < 0.0 && memory.lowest_beam_deg > -60.0, w, "memory.lowest_beam_deg",
                "must be in (-60, 0) degrees");
   require_that(memory.min_obstacle_height_m > ground.distance_threshold_m && memory.min_obstacle_height_m <= 2.0, w,
@@ -166,6 +170,8 @@ PerceptionParams load_perception(config::Reader& r) {
     c.get("link_spacing_gain", p.blur.link_spacing_gain);
     c.get("link_width_fraction", p.blur.link_width_fraction);
     c.get("link_max_m", p.blur.link_max_m);
+    c.get("link_pair_max_m", p.blur.link_pair_max_m);
+    c.get("link_pair_min_angle_deg", p.blur.link_pair_min_angle_deg);
     c.get("link_cost", p.blur.link_cost);
     c.finish();
   }
@@ -220,7 +226,8 @@ std::string describe(const PerceptionParams& p) {
     << ", max_downsample: " << p.blur.max_downsample << ", valley_cost: " << p.blur.valley_cost
     << ", valley_gain: " << p.blur.valley_gain << ", link_cones: " << (p.blur.link_cones ? "true" : "false")
     << ", link_spacing_gain: " << p.blur.link_spacing_gain << ", link_width_fraction: " << p.blur.link_width_fraction
-    << ", link_max_m: " << p.blur.link_max_m << ", link_cost: " << p.blur.link_cost << "}\n"
+    << ", link_max_m: " << p.blur.link_max_m << ", link_pair_max_m: " << p.blur.link_pair_max_m
+    << ", link_pair_min_angle_deg: " << p.blur.link_pair_min_angle_deg << ", link_cost: " << p.blur.link_cost << "}\n"
     << "  memory: {enabled: " << (p.memory.enabled ? "true" : "false")
     << ", lowest_beam_deg: " << p.memory.lowest_beam_deg << ", min_obstacle_height_m: " << p.memory.min_obstacle_height_m
     << ", margin_m: " << p.memory.margin_m << ", max_gap_revolutions: " << p.memory.max_gap_revolutions << "}\n";

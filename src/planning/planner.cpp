@@ -184,6 +184,8 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   d.curvature_1pm = 0.0;
   d.steering_saturated = false;
   d.max_abs_path_curvature_1pm = 0.0;
+  d.confirmed_arc_m = 0.0;
+  d.corridor_confirmed = true;
   out_.stop_detail[0] = '\0';
   out_.grid_stamp_ns = grid.stamp_ns;
   out_.grid_seq = grid.seq;
@@ -342,6 +344,16 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   if (params_.speed.mode == control::SpeedMode::fast && params_.speed.brake_for_horizon && usable > 0)
     limits.stop_by_arc_m = std::min(limits.stop_by_arc_m,
                                     out_.path_arc_m[usable - 1] - front_m - params_.safety.stop_margin_m);
+  // Nor what it has not confirmed: it can stop short of the first point where one side shows no boundary.
+  if (params_.confirm.enabled && usable > 0) {
+    const ConfirmResult cr =
+        confirm_corridor(grid, std::span<const control::PathPoint>(out_.path_base.data(), usable),
+                         std::span<const double>(out_.path_arc_m.data(), usable), params_.confirm);
+    d.confirmed_arc_m = cr.confirmed_arc_m;
+    d.corridor_confirmed = cr.all_confirmed;
+    if (!cr.all_confirmed)
+      limits.stop_by_arc_m = std::min(limits.stop_by_arc_m, cr.confirmed_arc_m - front_m - params_.safety.stop_margin_m);
+  }
   const control::PathView view{std::span<const control::PathPoint>(out_.path_base.data(), usable),
                                std::span<const double>(out_.path_arc_m.data(), usable),
                                std::span<const int>(path_costs_.data(), usable)};

@@ -30,6 +30,7 @@ void PlannerParams::validate(const VehicleParams& vehicle) const {
   pure_pursuit.validate();
   speed.validate(vehicle);
   safety.validate();
+  confirm.validate();
   const std::string w = "planner";
   config::require_that(std::isfinite(max_grid_age_s) && max_grid_age_s > 0.0 && max_grid_age_s <= 5.0, w,
                        "max_grid_age_s", "must be in (0, 5] s");
@@ -72,6 +73,17 @@ PlannerParams load_planner(config::Reader& r, const VehicleParams& vehicle) {
     c.get("forward_region_half_width_m", p.safety.forward_region_half_width_m);
     c.finish();
   }
+  if (r.has("confirm")) {
+    config::Reader c = r.child("confirm");
+    c.get("enabled", p.confirm.enabled);
+    c.get("evidence_cost", p.confirm.evidence_cost);
+    c.get("along_m", p.confirm.along_m);
+    c.get("lateral_m", p.confirm.lateral_m);
+    c.get("min_lateral_m", p.confirm.min_lateral_m);
+    c.get("station_step_m", p.confirm.station_step_m);
+    c.get("start_arc_m", p.confirm.start_arc_m);
+    c.finish();
+  }
   r.finish();
   p.validate(vehicle);
   return p;
@@ -96,6 +108,7 @@ void PlannerParams::apply(const method::Method& m) {
   speed.mode = m.has(Addition::speed_policy) ? control::SpeedMode::fast : control::SpeedMode::paper;
   if (!m.has(Addition::dead_end_stop)) safety.dead_end_stop = false;
   if (!m.has(Addition::grid_checks)) safety.grid_checks = false;
+  if (!m.has(Addition::confirmed_corridor)) confirm.enabled = false;
 }
 
 }  // namespace kart::planning

@@ -21,8 +21,9 @@ enum class Addition : unsigned {
   speed_policy,       ///< planner: speed from curvature, cost and acceleration limits instead of constant speed
   dead_end_stop,      ///< planner: a controlled stop before a blocked path (a wall across, an upside-down U)
   grid_checks,        ///< planner: stop on a grid marked empty or degraded, mostly unknown, or with no boundary
+  confirmed_corridor, ///< planner: never faster than stops short of where a boundary is not seen on both sides
 };
-inline constexpr unsigned kAdditionCount = 11;
+inline constexpr unsigned kAdditionCount = 12;
 
 /// The switch's name on the command line (`dead-end-stop`).
 const char* name(Addition a);

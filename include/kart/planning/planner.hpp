@@ -82,6 +82,8 @@ struct PlanDiagnostics {
   double curvature_1pm = 0.0;
   bool steering_saturated = false;
   double max_abs_path_curvature_1pm = 0.0;
+  double confirmed_arc_m = 0.0;     ///< path arc up to the first station without a boundary on both sides
+  bool corridor_confirmed = true;   ///< every station of the path had a boundary on both sides
 };
 
 struct PlanOutput {

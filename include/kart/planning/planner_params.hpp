@@ -7,6 +7,7 @@
 #include "kart/common/vehicle.hpp"
 #include "kart/control/pure_pursuit.hpp"
 #include "kart/control/speed_policy.hpp"
+#include "kart/planning/confirmed_corridor.hpp"
 #include "kart/planning/expansion_planner.hpp"
 
 namespace kart::planning {
@@ -53,6 +54,7 @@ struct PlannerParams {
   control::PurePursuitParams pure_pursuit;
   control::SpeedParams speed;
   SafetyParams safety;
+  ConfirmParams confirm;  ///< speed from the confirmed corridor (method::Addition::confirmed_corridor)
   StartCell start_cell = StartCell::grid_centre;
   /// s. Oldest grid a command may come from: 2.5 LiDAR periods; beyond that the kart has moved 1.7 m at 6.85 m/s.
   double max_grid_age_s = 0.25;

@@ -403,6 +403,46 @@ TEST(ConeLinks, AWallAcrossTheRowsIsClosedAndTheTrackStaysOpen) {
   }
 }
 
+TEST(ConeLinks, BoundariesFiveMetresApartAreClosedAndNeverJoinedAcross) {
+  // A 5 m wide track with cones 5 m apart along each boundary (the largest Formula Student spacing), in step or
+  // staggered by half the spacing, running across the grid's rows (the track after a corner ahead), where the
+  // blur is narrowest across a boundary. The mutual-nearest rule cannot link them (its links are shorter than
+  // 4 m); the boundary-pair rule does, and adds nothing between the two sides.
+  // (At this spacing the blur along the rows is over 2 m wide, so the two boundaries' own blobs fill the middle of
+  // a corridor that runs across the rows next to each cone: that is the blur's doing, the same with or without the
+  // links, and the reason for comparing the corridor with the links against the corridor without them.)
+  for (double stagger : {0.0, 2.5}) {
+    SCOPED_TRACE("stagger " + std::to_string(stagger));
+    std::vector<int> corridor[2];
+    int least_on_near[2] = {100, 100};
+    for (bool pairs : {false, true}) {
+      PerceptionParams params = defaults_from_profile();
+      if (!pairs) params.blur.link_pair_max_m = 0.0;
+      Pipeline pipe(params, kTBaseLidar);
+      CostGrid grid;
+      FrameStats stats;
+      SceneSpec s;
+      for (double y = -10.0; y <= 10.01; y += 5.0) {
+        s.cones.push_back(synthetic::fs_cone(6.5, y));
+        s.cones.push_back(synthetic::fs_cone(11.5, y + stagger));
+      }
+      for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+        s.seed = seed;
+        ASSERT_TRUE(pipe.process(synthetic::render(s).cloud_lidar, grid, stats)) << stats.reason;
+      }
+      for (double y = -5.0; y <= 5.0; y += 0.1) {
+        least_on_near[pairs] = std::min(least_on_near[pairs], max_cost_near(grid, 6.5, y, 0.2));
+        corridor[pairs].push_back(grid.at(grid.row_of(9.0), grid.col_of(y)));
+      }
+      if (pairs) EXPECT_GE(stats.cone_links, 4);
+    }
+    EXPECT_LT(least_on_near[0], 60) << "without the pair rule the 5 m gaps stay open (the reason for it)";
+    EXPECT_GE(least_on_near[1], 80) << "the pair rule leaves a gap in the near boundary";
+    for (std::size_t k = 0; k < corridor[0].size(); ++k)
+      EXPECT_LE(corridor[1][k], corridor[0][k] + 1) << "a link across the track at y " << -5.0 + 0.1 * k;
+  }
+}
+
 // --- blind-zone memory ---
 
 // A kart braking to a stop before a wall of Formula Student cones (0.325 m) 0.8 m apart across a 5 m corridor: the
@@ -418,6 +458,9 @@ struct WallRun {
 WallRun approach_wall(bool memory, bool odometry_known, int standing) {
   PerceptionParams params = defaults_from_profile();
   params.memory.enabled = memory;
+  // The memory alone: the boundary-pair links would also close the wall's middle between its outer cones, which
+  // stay in view (their own test is in ConeLinks).
+  params.blur.link_pair_max_m = 0.0;
   Pipeline pipe(params, kTBaseLidar);
   CostGrid grid;
   FrameStats stats;
