@@ -273,12 +273,18 @@ int CostBlur::Impl::add_links(const cv::Mat& occ8, const std::vector<std::uint32
       cand[k] = a, cr[k] = ar, cc[k] = ac, cd[k] = da;
       ++k;
     }
+    // The straightest continuation first, then the nearest: score = summed distance over the reach plus twice
+    // (1 + cos angle), 0 for cones exactly opposite. Cones 2 m apart pick their neighbours over the cones 4 m
+    // away on the same line; across a 3 m track with cones 5 m apart, a cone's pair of its boundary neighbours
+    // (180 deg) beats a neighbour and a cone of the other side (about 130 deg, though nearer).
     double best = 1e18;
     for (int a = 0; a < k; ++a)
       for (int b = a + 1; b < k; ++b) {
-        if (cd[a] + cd[b] >= best) continue;
-        if (cr[a] * cr[b] + cc[a] * cc[b] > pair_cos * cd[a] * cd[b]) continue;  // not opposite enough
-        best = cd[a] + cd[b];
+        const double cos_ab = (cr[a] * cr[b] + cc[a] * cc[b]) / (cd[a] * cd[b]);
+        if (cos_ab > pair_cos) continue;  // not opposite enough
+        const double score = (cd[a] + cd[b]) / pair_cells + 2.0 * (1.0 + cos_ab);
+        if (score >= best) continue;
+        best = score;
         pair[i] = {cand[a], cand[b]};
       }
   }

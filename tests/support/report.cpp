@@ -37,4 +37,20 @@ std::optional<bool> json_bool(const std::string& json, const std::string& key) {
   return *v == "true";
 }
 
+std::vector<double> json_numbers(const std::string& json, const std::string& key) {
+  std::vector<double> out;
+  const auto v = field(json, key, "\\[([^\\]]*)\\]");
+  if (!v) return out;
+  std::stringstream in(*v);
+  for (std::string item; std::getline(in, item, ',');)
+    if (item.find_first_not_of(" \t\n") != std::string::npos) out.push_back(std::stod(item));
+  return out;
+}
+
+std::optional<double> json_member_number(const std::string& json, const std::string& key, const std::string& member) {
+  const auto object = field(json, key, "\\{([^}]*)\\}");
+  if (!object) return std::nullopt;
+  return json_number(*object, member);
+}
+
 }  // namespace kart::test

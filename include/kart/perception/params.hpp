@@ -129,15 +129,16 @@ struct BlurParams {
   double link_width_fraction = 0.85;
   double link_max_m = 4.0;
   /// A second rule that needs no spacing below the width: a cone inside a boundary has its two neighbours along it
-  /// on nearly opposite sides of it, while cones across the track never are (seen from a cone, two cones of the
-  /// other boundary lie on one side of it). Each cone picks the pair of cones within link_pair_max_m whose
-  /// directions from it differ by at least link_pair_min_angle_deg, the pair of the smallest summed distance, and is
-  /// joined to both when they pick it too (or pick no pair: a boundary's last cone in view). 5.5 m: the 5 m largest
-  /// spacing the Formula Student rules allow, with a margin. 0 turns the rule off. 145 deg: along a boundary
-  /// the angle is 180 deg less spacing / radius (a 4.3 m spacing round a 7 m radius outer wall: 145 deg); across a
-  /// 3 m wide track with cones 5 m apart and staggered, a cone's best cross pair is under 145 deg.
+  /// on nearly opposite sides of it, while two cones across the track never are (seen from a cone, the cones of
+  /// the other boundary lie on one side of it). Each cone picks, among the pairs of cones within link_pair_max_m
+  /// that are at least link_pair_min_angle_deg apart as seen from it, the straightest continuation first and the
+  /// nearest second, and is joined to both when they pick it too (or pick no pair: a boundary's last cone in
+  /// view). 5.5 m: the 5 m largest spacing the Formula Student rules allow, with a margin; 0 turns the rule off.
+  /// 120 deg: along a boundary the angle is 180 deg less spacing / radius, 116-120 deg round the outer wall of a
+  /// Formula Student hairpin (cones 5 m apart on a 4.5 m radius), where a wall across the rows most needs its
+  /// links; a neighbour and a cone across a 3 m track make about 130 deg but lose to the 180 deg pair.
   double link_pair_max_m = 5.5;
-  double link_pair_min_angle_deg = 145.0;
+  double link_pair_min_angle_deg = 120.0;
   /// Cost a link brings the middle of its gap up to: it adds only what the two cones' blur leaves missing there
   /// (nothing along the rows, where the blur is wide; most across them), so walls do not thicken.
   double link_cost = 100.0;

@@ -434,7 +434,9 @@ TEST(ConeLinks, BoundariesFiveMetresApartAreClosedAndNeverJoinedAcross) {
         least_on_near[pairs] = std::min(least_on_near[pairs], max_cost_near(grid, 6.5, y, 0.2));
         corridor[pairs].push_back(grid.at(grid.row_of(9.0), grid.col_of(y)));
       }
-      if (pairs) EXPECT_GE(stats.cone_links, 4);
+      if (pairs) {
+        EXPECT_GE(stats.cone_links, 4);
+      }
     }
     EXPECT_LT(least_on_near[0], 60) << "without the pair rule the 5 m gaps stay open (the reason for it)";
     EXPECT_GE(least_on_near[1], 80) << "the pair rule leaves a gap in the near boundary";
