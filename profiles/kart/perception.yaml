@@ -25,12 +25,13 @@ perception:
     width_m: 20.1                # 201 columns
     resolution_m: 0.1
     max_obstacle_height_m: 1.5
-  memory:                        # obstacles under every beam (blind zone round the LiDAR) carried by odometry
+  memory:                        # obstacles carried by odometry: the blind zone round the LiDAR, and a local map
     enabled: true
     lowest_beam_deg: -15.0       # VLP-16's lowest laser
     min_obstacle_height_m: 0.3   # a kart cone's top: 0.75 m up, it is under the beams within 1.7 m
     margin_m: 0.3
     max_gap_revolutions: 5       # a longer gap between clouds (or no odometry) starts the memory afresh
+    keep_revolutions: 30         # the local map: obstacles anywhere in the grid for 3 s after last seen
   blur:
     sigma_m: 1.0                 # paper mode, and fast mode without auto_tune
     auto_tune: true

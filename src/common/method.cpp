@@ -43,7 +43,7 @@ const char* description(Addition a) {
     case Addition::cone_normalise: return "perception: every cone weighs the same in the blur, near or far";
     case Addition::cone_links: return "perception: neighbouring cones of a boundary joined before the blur (needs tuned-blur)";
     case Addition::valley: return "perception: a wide, low blur slopes the valley floor to the middle";
-    case Addition::blind_zone_memory: return "perception: cones under every beam near the kart carried by odometry";
+    case Addition::blind_zone_memory: return "perception: obstacles carried by odometry (under the beams near the kart; anywhere for 3 s)";
     case Addition::turning_expansion: return "planner: the expansion turns its axis with the path (hairpins)";
     case Addition::speed_lookahead: return "planner: pursuit lookahead from speed, not the expansion's goal point";
     case Addition::speed_policy: return "planner: speed from curvature, cost and acceleration limits, not constant";

@@ -91,6 +91,8 @@ void PerceptionParams::validate() const {
   require_that(memory.margin_m >= 0.0 && memory.margin_m <= 2.0, w, "memory.margin_m", "must be in [0, 2] m");
   require_that(memory.max_gap_revolutions >= 1 && memory.max_gap_revolutions <= 100, w,
                "memory.max_gap_revolutions", "must be in [1, 100]");
+  require_that(memory.keep_revolutions >= 0 && memory.keep_revolutions <= 100, w, "memory.keep_revolutions",
+               "must be in [0, 100] (0: the blind zone only)");
   require_that(blur.link_cost > 0.0 && blur.link_cost <= 200.0, w, "blur.link_cost", "must be in (0, 200]");
 }
 
@@ -140,6 +142,7 @@ PerceptionParams load_perception(config::Reader& r) {
     c.get("min_obstacle_height_m", p.memory.min_obstacle_height_m);
     c.get("margin_m", p.memory.margin_m);
     c.get("max_gap_revolutions", p.memory.max_gap_revolutions);
+    c.get("keep_revolutions", p.memory.keep_revolutions);
     c.finish();
   }
   {
@@ -230,7 +233,8 @@ std::string describe(const PerceptionParams& p) {
     << ", link_pair_min_angle_deg: " << p.blur.link_pair_min_angle_deg << ", link_cost: " << p.blur.link_cost << "}\n"
     << "  memory: {enabled: " << (p.memory.enabled ? "true" : "false")
     << ", lowest_beam_deg: " << p.memory.lowest_beam_deg << ", min_obstacle_height_m: " << p.memory.min_obstacle_height_m
-    << ", margin_m: " << p.memory.margin_m << ", max_gap_revolutions: " << p.memory.max_gap_revolutions << "}\n";
+    << ", margin_m: " << p.memory.margin_m << ", max_gap_revolutions: " << p.memory.max_gap_revolutions
+    << ", keep_revolutions: " << p.memory.keep_revolutions << "}\n";
   return o.str();
 }
 

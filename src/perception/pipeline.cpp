@@ -45,6 +45,8 @@ struct Pipeline::Impl {
 
   // Blind-zone memory (MemoryParams): obstacle positions in the base frame of the last processed cloud.
   std::vector<Eigen::Vector2f> remembered, carried, next;
+  // Revolutions since each remembered obstacle was last seen (in step with the vectors above).
+  std::vector<std::uint16_t> remembered_age, carried_age, next_age;
   std::uint32_t last_seq = 0;
   Odometry last_odometry;
   double scan_period_s = kDefaultScanPeriodS;
@@ -67,10 +69,12 @@ struct Pipeline::Impl {
     // The memory never holds more than one position per cell of its zone; the zone for a LiDAR up to 0.5 m higher
     // than mounted (a plane fitted below the wheels) bounds it, so it does not allocate while running.
     const double r = blind_radius(T.translation().z() + 0.5) + p.grid.resolution_m;
-    const auto cells = static_cast<std::size_t>(3.2 * r * r / (p.grid.resolution_m * p.grid.resolution_m)) + 16;
-    remembered.reserve(cells);
-    carried.reserve(cells);
-    next.reserve(cells);
+    // With the local map (keep_revolutions > 0), at most one per cell of the grid.
+    const auto cells = p.memory.keep_revolutions > 0
+                           ? static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols) + 16
+                           : static_cast<std::size_t>(3.2 * r * r / (p.grid.resolution_m * p.grid.resolution_m)) + 16;
+    for (auto* v : {&remembered, &carried, &next}) v->reserve(cells);
+    for (auto* v : {&remembered_age, &carried_age, &next_age}) v->reserve(cells);
   }
 
   // The zone under every beam for an obstacle of the configured height, from the LiDAR's height above the ground.
@@ -84,6 +88,7 @@ struct Pipeline::Impl {
   // the revolutions between them on the sensor's clock. Without odometry, or across a gap, it starts afresh.
   void carry(const Odometry& odo, std::uint32_t seq, FrameStats& stats) {
     carried.clear();
+    carried_age.clear();
     const std::uint32_t gap = seq - last_seq;  // wraps like the sequence numbers
     const bool usable = memory_on() && odo.known && last_odometry.known && gap >= 1 &&
                         gap <= static_cast<std::uint32_t>(params.memory.max_gap_revolutions) &&
@@ -96,9 +101,10 @@ struct Pipeline::Impl {
       // R(-dyaw) (p - d) in the new one.
       const float dx = static_cast<float>(ds * std::cos(0.5 * dyaw)), dy = static_cast<float>(ds * std::sin(0.5 * dyaw));
       const float c = static_cast<float>(std::cos(dyaw)), s = static_cast<float>(std::sin(dyaw));
-      for (const Eigen::Vector2f& q : remembered) {
-        const float x = q.x() - dx, y = q.y() - dy;
+      for (std::size_t i = 0; i < remembered.size(); ++i) {
+        const float x = remembered[i].x() - dx, y = remembered[i].y() - dy;
         carried.emplace_back(c * x + s * y, -s * x + c * y);
+        carried_age.push_back(static_cast<std::uint16_t>(std::min<std::uint32_t>(remembered_age[i] + gap, 60000)));
       }
     } else if (!remembered.empty()) {
       stats.memory_reset = true;
@@ -114,11 +120,20 @@ struct Pipeline::Impl {
     return ex * ex + ey * ey <= radius_m * radius_m;
   }
 
-  // Adds the carried obstacles the scan cannot see to the occupancy, and keeps every occupied cell of the zone.
+  // Whether a carried obstacle stays: always in the blind zone (the scan cannot see there), elsewhere (the local
+  // map) for keep_revolutions after it was last seen.
+  bool keeps(const Eigen::Vector2f& q, std::uint16_t age) const {
+    return in_zone(q, memory_radius_m) || age <= params.memory.keep_revolutions;
+  }
+
+  // Adds the carried obstacles the scan does not show to the occupancy, and keeps every occupied cell of the zone
+  // (and, with the local map, of the whole grid).
   void merge(double lidar_height_m, FrameStats& stats) {
     next.clear();
+    next_age.clear();
     if (!memory_on()) {
       remembered.clear();
+      remembered_age.clear();
       return;
     }
     memory_radius_m = blind_radius(lidar_height_m);
@@ -129,11 +144,15 @@ struct Pipeline::Impl {
       const int col = static_cast<int>(cell % static_cast<std::uint32_t>(cols));
       const Eigen::Vector2f q(static_cast<float>(origin_x_m + (row + 0.5) * res),
                               static_cast<float>(origin_y_m - (col + 0.5) * res));
-      if (in_zone(q, memory_radius_m)) next.push_back(q);
+      if (params.memory.keep_revolutions > 0 || in_zone(q, memory_radius_m)) {
+        next.push_back(q);
+        next_age.push_back(0);
+      }
     }
     const double inv_res = 1.0 / res;
-    for (const Eigen::Vector2f& q : carried) {
-      if (!in_zone(q, memory_radius_m)) continue;  // out of the zone: the scan alone decides there
+    for (std::size_t i = 0; i < carried.size(); ++i) {
+      const Eigen::Vector2f& q = carried[i];
+      if (!keeps(q, carried_age[i])) continue;  // out of the zone and too old: the scan alone decides there
       const int row = static_cast<int>(std::floor((q.x() - origin_x_m) * inv_res));
       const int col = static_cast<int>(std::floor((origin_y_m - q.y()) * inv_res));
       if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
@@ -142,9 +161,11 @@ struct Pipeline::Impl {
       occupancy[cell] = 1;
       occupied.push_back(static_cast<std::uint32_t>(cell));
       next.push_back(q);
+      next_age.push_back(carried_age[i]);
       ++stats.remembered_cells;
     }
     remembered.swap(next);
+    remembered_age.swap(next_age);
   }
 
   void fill_empty(CostGrid& grid, FrameStats& stats, const char* reason) {
@@ -177,6 +198,7 @@ void Pipeline::reset() {
   impl_->blur.reset();
   impl_->frames_since_plane = kPlaneFallbackFrames + 1;
   impl_->remembered.clear();
+  impl_->remembered_age.clear();
   impl_->last_odometry = Odometry{};  // nothing carried into the next frame
 }
 
@@ -207,8 +229,12 @@ bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, 
   auto finish_bad = [&](const char* reason) {
     // The memory rides through a frame without a grid (in the zone of the last good one).
     m.remembered.clear();
-    for (const Eigen::Vector2f& q : m.carried)
-      if (m.in_zone(q, m.memory_radius_m)) m.remembered.push_back(q);
+    m.remembered_age.clear();
+    for (std::size_t i = 0; i < m.carried.size(); ++i)
+      if (m.keeps(m.carried[i], m.carried_age[i])) {
+        m.remembered.push_back(m.carried[i]);
+        m.remembered_age.push_back(m.carried_age[i]);
+      }
     m.fill_empty(grid, stats, reason);
     ++m.bad_frames;
     stats.total_ns = clock::mono_ns() - t0;

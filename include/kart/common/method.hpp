@@ -15,7 +15,8 @@ enum class Addition : unsigned {
   cone_normalise,     ///< perception: every cone weighs the same in the blur, near or far
   cone_links,         ///< perception: neighbouring cones of one boundary joined before the blur (needs tuned-blur)
   valley,             ///< perception: a wide, low blur that slopes the valley floor to the middle
-  blind_zone_memory,  ///< perception: cones under every beam near the kart carried by odometry
+  blind_zone_memory,  ///< perception: obstacles carried by odometry: under every beam near the kart, and the local
+                      ///< map (anywhere in the grid, memory.keep_revolutions after last seen)
   turning_expansion,  ///< planner: the expansion turns its axis with the path (hairpins)
   speed_lookahead,    ///< planner: pure pursuit's lookahead scheduled with speed instead of the goal point
   speed_policy,       ///< planner: speed from curvature, cost and acceleration limits instead of constant speed

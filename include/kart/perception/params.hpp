@@ -160,6 +160,12 @@ struct MemoryParams {
   double margin_m = 0.3;
   /// Longest gap between two processed clouds, in revolutions, across which the memory is carried.
   int max_gap_revolutions = 5;
+  /// The local map: obstacles anywhere in the grid are carried for this many revolutions after they were last
+  /// seen (0: only those of the blind zone, which stay while the memory runs). One revolution sees a boundary of
+  /// small cones up to 5 m apart as a few isolated cones; the revolutions before it fill in the rest. 30 (3 s,
+  /// 20-30 m of driving): on the tuning tracks 10, 20 and 30 did alike on the kart family; 30 had the fewest runs
+  /// off the track on the Formula Student family.
+  int keep_revolutions = 30;
 };
 
 struct PerceptionParams {

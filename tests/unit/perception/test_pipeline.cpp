@@ -524,6 +524,7 @@ TEST(BlindZoneMemory, AWallUnderTheBeamsStaysInTheGrid) {
 
 TEST(BlindZoneMemory, KeepsNothingOutsideTheZoneAndForgetsAfterAGap) {
   PerceptionParams params = defaults_from_profile();
+  params.memory.keep_revolutions = 0;  // the blind zone alone (LocalMap tests the rest of the grid)
   Pipeline pipe(params, kTBaseLidar);
   CostGrid grid;
   FrameStats stats;
@@ -562,6 +563,59 @@ TEST(BlindZoneMemory, KeepsNothingOutsideTheZoneAndForgetsAfterAGap) {
   EXPECT_TRUE(stats.memory_reset);
   EXPECT_EQ(stats.remembered_cells, 0u);
   EXPECT_EQ(occupied_near(0.6 + 1.3, 0.0), 0);
+}
+
+// --- local map ---
+
+TEST(LocalMap, AConeSeenOnceStaysWhereItIsForKeepRevolutionsThenGoes) {
+  PerceptionParams params = defaults_from_profile();
+  params.memory.keep_revolutions = 10;
+  Pipeline pipe(params, kTBaseLidar);
+  CostGrid grid;
+  FrameStats stats;
+  // Turning left at 5 m/s, 0.2 rad/s (a 25 m radius): 0.5 m and 0.02 rad per revolution.
+  Odometry odo;
+  odo.known = true;
+  odo.speed_mps = 5.0;
+  odo.yaw_rate_radps = 0.2;
+  const Eigen::Vector2d cone(0.6 + 9.0, 1.0);  // in view at the first revolution only, never in the blind zone
+  SceneSpec with;
+  with.cones = {synthetic::fs_cone(cone.x(), cone.y())};
+  PointCloud cloud = synthetic::render(with).cloud_lidar;
+  cloud.seq = 1;
+  ASSERT_TRUE(pipe.process(cloud, odo, grid, stats)) << stats.reason;
+  const auto occupied_near = [&](Eigen::Vector2d p) {
+    int n = 0;
+    for (double dx = -0.2; dx <= 0.2001; dx += 0.1)
+      for (double dy = -0.2; dy <= 0.2001; dy += 0.1) {
+        const int r = grid.row_of(p.x() + dx), c = grid.col_of(p.y() + dy);
+        if (grid.inside(r, c)) n += pipe.occupancy()[static_cast<std::size_t>(r) * grid.cols + c];
+      }
+    return n;
+  };
+  ASSERT_GT(occupied_near(cone), 0);
+  // Where the cone is in the base frame after t seconds on the arc (the exact motion, not the pipeline's steps).
+  const auto cone_after = [&](double t) {
+    const double R = odo.speed_mps / odo.yaw_rate_radps, th = odo.yaw_rate_radps * t;
+    const Eigen::Vector2d base(R * std::sin(th), R * (1.0 - std::cos(th)));
+    const Eigen::Vector2d d = cone - base;
+    return Eigen::Vector2d(std::cos(th) * d.x() + std::sin(th) * d.y(), -std::sin(th) * d.x() + std::cos(th) * d.y());
+  };
+  SceneSpec empty;
+  for (std::uint32_t seq = 2; seq <= 13; ++seq) {
+    cloud = synthetic::render(empty).cloud_lidar;
+    cloud.seq = seq;
+    pipe.process(cloud, odo, grid, stats);
+    const Eigen::Vector2d expected = cone_after(0.1 * (seq - 1));
+    const int age = static_cast<int>(seq) - 1;
+    if (age <= params.memory.keep_revolutions) {
+      EXPECT_GT(occupied_near(expected), 0) << "revolution " << seq << ": not within 0.2 m of (" << expected.x()
+                                            << ", " << expected.y() << ")";
+      EXPECT_GT(stats.remembered_cells, 0u);
+    } else {
+      EXPECT_EQ(occupied_near(expected), 0) << "revolution " << seq << ": kept longer than keep_revolutions";
+    }
+  }
 }
 
 // --- bad input ---
