@@ -33,14 +33,28 @@ control::PathPoint tangent(std::span<const control::PathPoint> path, std::span<c
 /// Whether the rectangle beside a station (along +-along_m, lateral min..max on one side) holds evidence.
 bool side_has_boundary(const CostGrid& g, control::PathPoint p, control::PathPoint t, int side, const ConfirmParams& c) {
   const double n_x = -t.y_m * side, n_y = t.x_m * side;  // the side's normal (left: +1)
-  const double step = g.resolution_m;
+  // Samples one cell apart across and two along: the evidence is a cone's core (cost 70 and more within 0.85 sigma
+  // of it: 0.25 m and more) or a link drawn 1 m and more thick.
+  const double across = g.resolution_m, along = 2.0 * g.resolution_m;
+  // In cells: row = (x - origin_x) / res, col = (origin_y - y) / res; stepped incrementally, floor by an offset
+  // that keeps the values positive.
+  const double inv = 1.0 / g.resolution_m, off = 1 << 20;
+  const double r_t = t.x_m * along * inv, c_t = -t.y_m * along * inv;  // one along step
+  const double r_n = n_x * across * inv, c_n = -n_y * across * inv;    // one lateral step
+  const int n_along = static_cast<int>(std::floor(2.0 * c.along_m / along + 1e-9)) + 1;
+  const int n_lat = static_cast<int>(std::floor((c.lateral_m - c.min_lateral_m) / across + 1e-9)) + 1;
+  const double r_base = (p.x_m - g.origin_x_m) * inv + off, c_base = (g.origin_y_m - p.y_m) * inv + off;
+  const double a0 = -c.along_m / along, l0 = c.min_lateral_m / across;
   // Nearest lateral offsets first: a boundary is usually found within the first metres.
-  for (double l = c.min_lateral_m; l <= c.lateral_m; l += step) {
-    for (double a = -c.along_m; a <= c.along_m; a += 2.0 * step) {
-      const double x = p.x_m + a * t.x_m + l * n_x, y = p.y_m + a * t.y_m + l * n_y;
-      const int r = g.row_of(x), col = g.col_of(y);
-      if (!g.inside(r, col)) continue;
-      if (g.at(r, col) >= c.evidence_cost) return true;
+  for (int li = 0; li < n_lat; ++li) {
+    const double l = l0 + li;
+    double r = r_base + a0 * r_t + l * r_n, col = c_base + a0 * c_t + l * c_n;
+    for (int ai = 0; ai < n_along; ++ai, r += r_t, col += c_t) {
+      const int ri = static_cast<int>(r) - (1 << 20), ci = static_cast<int>(col) - (1 << 20);
+      if (static_cast<unsigned>(ri) >= static_cast<unsigned>(g.rows) ||
+          static_cast<unsigned>(ci) >= static_cast<unsigned>(g.cols))
+        continue;
+      if (g.cost[static_cast<std::size_t>(ri) * g.cols + ci] >= c.evidence_cost) return true;
     }
   }
   return false;

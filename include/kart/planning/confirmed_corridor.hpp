@@ -24,7 +24,7 @@ struct ConfirmParams {
   double lateral_m = 4.5;
   /// m. Closest lateral offset that counts (the path's own cells are never evidence of a boundary beside it).
   double min_lateral_m = 0.4;
-  /// m. Spacing of the stations along the path at which both sides are checked.
+  /// m. Spacing of the stations along the path at which both sides are checked (each covers +-along_m).
   double station_step_m = 0.5;
   /// m. Stations closer than this to the kart are taken as confirmed: the cones beside the kart are in the
   /// LiDAR's blind zone, and the kart is on the track.

@@ -24,11 +24,13 @@ CostGrid empty_grid() {
   return g;
 }
 
-/// Cones (a blob of cost 100, 0.2 m across) every `spacing` metres along y = `y` from x0 to x1.
+/// Cones every `spacing` metres along y = `y` from x0 to x1, each the core of a blurred cone: cost 70 and more
+/// within 0.25 m (0.85 sigma for the narrowest blur perception uses, 0.3 m).
 void cone_line(CostGrid& g, double y, double x0, double x1, double spacing) {
   for (double x = x0; x <= x1 + 1e-9; x += spacing)
-    for (double dx = -0.1; dx <= 0.1001; dx += 0.1)
-      for (double dy = -0.1; dy <= 0.1001; dy += 0.1) g.at(g.row_of(x + dx), g.col_of(y + dy)) = 100;
+    for (double dx = -0.25; dx <= 0.2501; dx += 0.05)
+      for (double dy = -0.25; dy <= 0.2501; dy += 0.05)
+        if (dx * dx + dy * dy <= 0.25 * 0.25) g.at(g.row_of(x + dx), g.col_of(y + dy)) = 100;
 }
 
 struct Path {
@@ -65,8 +67,8 @@ TEST(ConfirmedCorridor, ABoundaryThatEndsLimitsWhatIsConfirmed) {
   const ConfirmResult r = confirm_corridor(g, p.points, p.arc, params);
   EXPECT_FALSE(r.all_confirmed);
   EXPECT_EQ(r.unconfirmed_side, -1);
-  // The last cone covers stations up to along_m beyond it (its blob is 0.1 m long).
-  EXPECT_NEAR(r.confirmed_arc_m, 10.0 + params.along_m + 0.1, 0.6);
+  // The last cone covers stations up to along_m beyond it (its core reaches 0.25 m further), to a station step.
+  EXPECT_NEAR(r.confirmed_arc_m, 10.0 + params.along_m + 0.25, params.station_step_m);
 }
 
 TEST(ConfirmedCorridor, AGapOfAMissedConeIsNotConfirmedALegalGapIs) {
