@@ -27,6 +27,7 @@ KART_TEST_PACKAGES=(
   iproute2 podman debootstrap runc docker.io docker-compose   # docker.io, docker-compose: container_docker
   openssl
   python3 valgrind   # scripts/soak (label soak); valgrind for its --massif
+  gdb                # test_faults: where a participant that stops answering hangs, in the failure message
   xvfb                             # kart view's window under a virtual X server (test_view)
 )
 

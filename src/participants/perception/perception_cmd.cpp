@@ -137,12 +137,22 @@ int run(const Options& o) {
   kart_bounded::msg::OccupancyGrid grid_msg;
   kart_bounded::msg::PointCloud2 nonground_msg;
   std::uint64_t frames = 0, bad_layout = 0, degraded = 0, remembered_total = 0, memory_resets = 0;
-  std::int64_t last_report_ns = clock::mono_ns();
+  std::int64_t last_report_ns = clock::mono_ns(), last_frame_ns = last_report_ns, last_silence_log_ns = 0;
   while (!dds::Shutdown::requested()) {
     {
       std::unique_lock<std::mutex> lock(box.mutex);
       if (!box.cv.wait_for(lock, std::chrono::milliseconds(100), [&] { return box.full; })) {
-        continue;  // "no data this cycle" is not an error; the loop re-checks for shutdown
+        // "No data this cycle" is not an error; the loop re-checks for shutdown. A long silence is said (every
+        // 5 s), with what the reader is matched to, so that a perception without grids shows whether clouds come.
+        const std::int64_t now = clock::mono_ns();
+        if (now - last_frame_ns > 2'000'000'000LL && now - last_silence_log_ns > 5'000'000'000LL) {
+          last_silence_log_ns = now;
+          KART_LOG_WARN(kLog, "no cloud processed for %.1f s (%d cloud writer(s) matched; %llu dropped as old, %llu lost in DDS)",
+                        static_cast<double>(now - last_frame_ns) * 1e-9, reader.matched(),
+                        static_cast<unsigned long long>(too_old.load()),
+                        static_cast<unsigned long long>(reader.samples_lost()));
+        }
+        continue;
       }
       std::swap(msg, box.pending);
       id = box.pending_id;
@@ -184,6 +194,7 @@ int run(const Options& o) {
     }
     ++frames;
     const std::int64_t now = clock::mono_ns();
+    last_frame_ns = now;
     if (now - last_report_ns > 5'000'000'000LL) {
       last_report_ns = now;
       std::uint64_t late;

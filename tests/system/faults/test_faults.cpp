@@ -459,6 +459,24 @@ class Stack {
     return out;
   }
 
+  /// For a failure's message: the perception's and planner's last lines, whether each still runs, and (with gdb
+  /// on the machine) where each of their threads is now, so that a participant that hangs shows where.
+  std::string diagnose() {
+    std::string out;
+    for (Role r : {Role::perception, Role::planner}) {
+      Process& p = proc(r);
+      const bool alive = p.running();
+      out += std::string("\n--- ") + name_of(r) + (alive ? " (running)" : " (exited)") + " said:\n" +
+             tail(p.err_text());
+      if (!alive || std::system("command -v gdb >/dev/null 2>&1") != 0) continue;
+      const auto bt = kart::test::run({"gdb", "-batch", "-nx", "-p", std::to_string(p.pid()), "-ex",
+                                       "thread apply all bt 12"},
+                                      60s);
+      out += std::string("--- ") + name_of(r) + "'s threads (gdb):\n" + tail(bt.out, 16000);
+    }
+    return out;
+  }
+
   /// What `who` warned about from its stderr line `from` on (for a failure's message).
   std::string warnings_since(Role who, std::size_t from) {
     const auto lines = proc(who).err_lines();
@@ -527,6 +545,44 @@ const char* name_of(Fault f) {
   return "?";
 }
 
+// A frozen participant is released once the kart stands (about 2 s), or on every second run only after this long:
+// longer than the DDS participant lease (profiles/dds/single_host.xml: 2 s), so the others drop it and it has to be
+// found again when it resumes, while it finds on waking that it has heard nobody for longer than the lease.
+constexpr double kLongFreezeS = 5.0;
+
+// Holds a SIGSTOP fault until a CLOCK_MONOTONIC time (the fault's duration, not a wait for an event).
+void hold_freeze_until(double mono) {
+  const double left = mono - mono_s();
+  if (left > 0) std::this_thread::sleep_for(std::chrono::duration<double>(left));
+}
+
+// All five, or those KART_FAULTS names (comma-separated, e.g. "freeze_perception,kill_planner"), to repeat one.
+std::vector<Fault> faults_to_run() {
+  const std::vector<std::pair<const char*, Fault>> known = {{"kill_perception", Fault::kill_perception},
+                                                            {"kill_planner", Fault::kill_planner},
+                                                            {"lidar_silent", Fault::lidar_silent},
+                                                            {"freeze_perception", Fault::freeze_perception},
+                                                            {"freeze_planner", Fault::freeze_planner}};
+  const char* v = std::getenv("KART_FAULTS");
+  std::vector<Fault> out;
+  if (!v || !*v) {
+    for (const auto& k : known) out.push_back(k.second);
+    return out;
+  }
+  std::string list = std::string(v) + ",";
+  for (std::size_t b = 0, e; (e = list.find(',', b)) != std::string::npos; b = e + 1) {
+    const std::string name = list.substr(b, e - b);
+    bool found = false;
+    for (const auto& k : known)
+      if (name == k.first) {
+        out.push_back(k.second);
+        found = true;
+      }
+    if (!found) return {};
+  }
+  return out;
+}
+
 struct StopFigures {
   double speed_at_fault_mps = 0;
   double trip_s = 0;        // fault -> the driver's watchdog trips (its log, CLOCK_MONOTONIC)
@@ -561,8 +617,9 @@ TEST_F(FaultsOnARealTimeLap, EachFaultEndsInAControlledStopWithoutAConeAndTheLap
   ASSERT_TRUE(stack.start(why)) << why;
   Trace& trace = stack.trace();
   std::mt19937 rng(20261212);
-  const std::vector<Fault> faults = {Fault::kill_perception, Fault::kill_planner, Fault::lidar_silent,
-                                     Fault::freeze_perception, Fault::freeze_planner};
+  const std::vector<Fault> faults = faults_to_run();
+  ASSERT_FALSE(faults.empty()) << "KART_FAULTS names no fault (known: kill_perception, kill_planner, lidar_silent, "
+                                  "freeze_perception, freeze_planner)";
   std::map<Fault, std::vector<StopFigures>> figures;
   int unprovoked_rearms = 0;  // re-arms after trips no fault caused (late commands on a loaded machine)
 
@@ -581,6 +638,7 @@ TEST_F(FaultsOnARealTimeLap, EachFaultEndsInAControlledStopWithoutAConeAndTheLap
 
       const std::size_t driver_from = stack.proc(Role::driver).err_count();
       const double fault_mono = mono_s(), fault_wall = wall_s();
+      const double freeze_s = run % 2 == 1 ? kLongFreezeS : 0.0;
       switch (fault) {
         case Fault::kill_perception: stack.proc(Role::perception).signal(SIGKILL); break;
         case Fault::kill_planner: stack.proc(Role::planner).signal(SIGKILL); break;
@@ -642,23 +700,29 @@ TEST_F(FaultsOnARealTimeLap, EachFaultEndsInAControlledStopWithoutAConeAndTheLap
           stack.launch(Role::planner);
           break;
         case Fault::lidar_silent: stack.relay().set_forwarding(true); break;
-        case Fault::freeze_perception: stack.proc(Role::perception).signal(SIGCONT); break;
-        case Fault::freeze_planner: stack.proc(Role::planner).signal(SIGCONT); break;
+        case Fault::freeze_perception:
+        case Fault::freeze_planner:
+          hold_freeze_until(fault_mono + freeze_s);
+          stack.proc(fault == Fault::freeze_perception ? Role::perception : Role::planner).signal(SIGCONT);
+          break;
       }
-      ASSERT_TRUE(stack.rearm(60s)) << Stack::tail(stack.proc(Role::driver).err_text());
+      ASSERT_TRUE(stack.rearm(60s)) << "the driver said:\n"
+                                    << Stack::tail(stack.proc(Role::driver).err_text()) << stack.diagnose();
       const double stood_m = rows[*still].distance_m;
       const int hits = rows[*still].cone_hits;
       int extra = 0;
       ASSERT_TRUE(stack.drive_on(20.0, 90s, extra))
           << "the lap did not go on after the re-arm: " << trace.rows().back().distance_m - stood_m
           << " m; the driver said:\n" << stack.warnings_since(Role::driver, driver_from) << "the planner said:\n"
-          << stack.warnings_since(Role::planner, 0);
+          << stack.warnings_since(Role::planner, 0) << stack.diagnose();
       unprovoked_rearms += extra;
       EXPECT_EQ(trace.rows().back().cone_hits, hits) << "a cone was hit after the re-arm";
       std::printf("%-26s run %2d: %.2f m/s at the fault; trip %.3f s, stop starts %.3f s, standstill %.2f s after "
-                  "%.2f m%s\n",
+                  "%.2f m%s%s\n",
                   name_of(fault), run + 1, s.speed_at_fault_mps, s.trip_s, s.stop_start_s, s.standstill_s,
-                  s.distance_m, extra ? " (re-armed again after a trip of its own on the way on)" : "");
+                  s.distance_m, freeze_s > 0 && (fault == Fault::freeze_perception || fault == Fault::freeze_planner)
+                                    ? " (frozen 5 s, past the DDS lease)" : "",
+                  extra ? " (re-armed again after a trip of its own on the way on)" : "");
       std::fflush(stdout);
     }
   }
