@@ -14,11 +14,34 @@ sim:
     rpm: 600.0
     range_noise_sigma_m: 0.02
     dropout_probability: 0.01
+    spurious_fraction: 0.0        # rain or dust: this share of firings returns from a particle within
+    spurious_max_range_m: 4.0     #   spurious_max_range_m instead of the surface
+    blocked_from_deg: 0.0         # a blocked sector of the head's azimuth, clockwise from the sensor's +x
+    blocked_to_deg: 0.0           #   (equal: none)
     seed: 1
   ground:
     height_m: 0.0
     slope_x_deg: 0.0
     slope_y_deg: 0.0
+  # Where the world differs from the stack's configuration (all nominal here). The simulated kart's own grip, lags
+  # and delay are its plant file: kart sim --plant FILE (default: the stack's vehicle file).
+  mount:                        # the LiDAR's true mount against the plant's T_base_lidar
+    x_m: 0.0
+    y_m: 0.0
+    z_m: 0.0                      # -0.05: mounted 5 cm lower than configured
+    roll_deg: 0.0
+    pitch_deg: 0.0                # + = tilted nose down
+    yaw_deg: 0.0
+  body:                         # pitch and roll of the body on its tyres
+    pitch_deg_per_mps2: 0.0       # nose down per m/s2 of braking
+    roll_deg_per_mps2: 0.0        # outward per m/s2 of lateral acceleration
+    time_constant_s: 0.15
+  feedback:                     # what the kart reports on CAN
+    speed_noise_sigma_mps: 0.0
+    speed_scale: 1.0              # 1.05: reports 5 % too fast (a wrong wheel radius)
+    steering_noise_sigma_deg: 0.0
+    steering_offset_deg: 0.0      # the wheels stand this far left of the actuator's angle: the kart pulls
+    seed: 7
   lap:                          # a cone is touched where the simulated cone stands: its body and base plate
     off_track_tolerance_m: 0.5
   generator:                    # --track generated:SEED, kart tracks (tall kart cones)

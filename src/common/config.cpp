@@ -28,6 +28,41 @@ Reader Reader::from_string(const std::string& text, const std::string& where) {
   return Reader(root, where);
 }
 
+Reader Reader::from_file(const std::string& path, const std::vector<std::string>& sets) {
+  Reader r = from_file(path);
+  for (const std::string& set : sets) {
+    const auto eq = set.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw ConfigError(path + ": override '" + set + "' must be KEY.PATH=VALUE, e.g. sim.mount.pitch_deg=2");
+    const std::string key = set.substr(0, eq), value = set.substr(eq + 1);
+    YAML::Node value_node;
+    try {
+      value_node = YAML::Load(value);
+    } catch (const YAML::Exception& e) {
+      throw ConfigError(path + ": override '" + set + "': the value does not parse as YAML: " + e.msg);
+    }
+    // Walk the dotted path, creating maps where absent (the strict readers reject a key nobody reads).
+    std::vector<YAML::Node> chain{r.node_};
+    std::size_t b = 0;
+    for (;;) {
+      const auto dot = key.find('.', b);
+      const std::string part = key.substr(b, dot == std::string::npos ? std::string::npos : dot - b);
+      if (part.empty()) throw ConfigError(path + ": override '" + set + "': empty part in the key");
+      YAML::Node parent = chain.back();
+      if (!parent.IsMap())
+        throw ConfigError(path + ": override '" + set + "': '" + part + "' is inside a value, not a map");
+      if (dot == std::string::npos) {
+        parent[part] = value_node;
+        break;
+      }
+      if (!parent[part].IsDefined() || parent[part].IsNull()) parent[part] = YAML::Node(YAML::NodeType::Map);
+      chain.push_back(parent[part]);
+      b = dot + 1;
+    }
+  }
+  return r;
+}
+
 bool Reader::has(const std::string& key) const { return node_ && node_[key].IsDefined() && !node_[key].IsNull(); }
 
 void Reader::get_deg_as_rad(const std::string& key, double& value_rad) {

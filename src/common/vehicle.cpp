@@ -78,8 +78,8 @@ VehicleParams load_vehicle(config::Reader& r) {
   return p;
 }
 
-VehicleParams load_vehicle_file(const std::string& path) {
-  config::Reader root = config::Reader::from_file(path);
+VehicleParams load_vehicle_file(const std::string& path, const std::vector<std::string>& sets) {
+  config::Reader root = config::Reader::from_file(path, sets);
   config::Reader v = root.child("vehicle");
   VehicleParams p = load_vehicle(v);
   root.finish();

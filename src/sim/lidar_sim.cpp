@@ -95,6 +95,13 @@ void LidarSimParams::validate() const {
                        "must be in [0, 1] m");
   config::require_that(dropout_probability >= 0.0 && dropout_probability <= 1.0, w, "dropout_probability",
                        "must be in [0, 1]");
+  config::require_that(spurious_fraction >= 0.0 && spurious_fraction <= 0.5, w, "spurious_fraction",
+                       "must be in [0, 0.5]");
+  config::require_that(spurious_max_range_m > min_range_m && spurious_max_range_m <= max_range_m, w,
+                       "spurious_max_range_m", "must be above min_range_m and at most max_range_m");
+  config::require_that(blocked_from_deg >= 0.0 && blocked_from_deg < 360.0 && blocked_to_deg >= 0.0 &&
+                           blocked_to_deg < 360.0,
+                       w, "blocked_from_deg", "blocked_from_deg and blocked_to_deg must be in [0, 360)");
   config::require_that(intensity_noise_sigma >= 0.0 && intensity_noise_sigma <= 50.0, w, "intensity_noise_sigma",
                        "must be in [0, 50]");
   config::require_that(incidence_weight >= 0.0 && incidence_weight <= 1.0, w, "incidence_weight",
@@ -118,6 +125,10 @@ LidarSimParams load_lidar_sim_params(config::Reader& r) {
   r.get("range_noise_sigma_m", p.range_noise_sigma_m);
   r.get("dropout_probability", p.dropout_probability);
   r.get("intensity_noise_sigma", p.intensity_noise_sigma);
+  r.get("spurious_fraction", p.spurious_fraction);
+  r.get("spurious_max_range_m", p.spurious_max_range_m);
+  r.get("blocked_from_deg", p.blocked_from_deg);
+  r.get("blocked_to_deg", p.blocked_to_deg);
   r.get("incidence_weight", p.incidence_weight);
   std::string mode = mode_name(p.return_mode);
   r.get("return_mode", mode);
@@ -450,6 +461,14 @@ bool LidarSim::cast(const Ray& ray, Hit& hit) const {
   return found;
 }
 
+bool LidarSim::blocked(double az_rad) const {
+  const double from = params_.blocked_from_deg, to = params_.blocked_to_deg;
+  if (from == to) return false;
+  double a = std::fmod(az_rad / kDegToRad, 360.0);
+  if (a < 0.0) a += 360.0;
+  return from < to ? (a >= from && a < to) : (a >= from || a < to);
+}
+
 vlp::Return LidarSim::measure(const Hit& hit, bool hit_any) {
   vlp::Return ret;
   if (!hit_any) return ret;
@@ -558,6 +577,19 @@ std::size_t LidarSim::generate(double t0_s, double t1_s, const BasePoseFn& T_map
         Ray ray;
         ray.origin = p0 + frac * dp + R.col(2) * offset_z_m_[l];
         ray.dir = R * Eigen::Vector3d(cos_elev_[l] * std::cos(az), -cos_elev_[l] * std::sin(az), sin_elev_[l]);
+        const int ch = sequence * 16 + l;
+        if (blocked(az)) {
+          ret_a[ch] = ret_b[ch] = vlp::Return{};
+          continue;
+        }
+        if (params_.spurious_fraction > 0.0 && uniform_(rng_) < params_.spurious_fraction) {
+          vlp::Return r;
+          r.distance_m = static_cast<float>(params_.min_range_m +
+                                            uniform_(rng_) * (params_.spurious_max_range_m - params_.min_range_m));
+          r.reflectivity = static_cast<std::uint8_t>(1 + (rng_() % 8));  // a droplet or a grain: faint
+          ret_a[ch] = ret_b[ch] = r;
+          continue;
+        }
         Hit h1;
         const bool got1 = cast(ray, h1);
         if (got1) {
@@ -566,7 +598,6 @@ std::size_t LidarSim::generate(double t0_s, double t1_s, const BasePoseFn& T_map
               h1.reflectivity * ((1.0 - params_.incidence_weight) + params_.incidence_weight * cos_inc)));
         }
         const vlp::Return r1 = measure(h1, got1);
-        const int ch = sequence * 16 + l;
         if (!dual) {
           ret_a[ch] = r1;
           continue;

@@ -120,6 +120,28 @@ TEST_F(CliErrors, UnknownYamlKeyInAParticipantConfigStopsIt) {
   EXPECT_EQ(count_lines(r.err), 1) << r.err;
 }
 
+TEST_F(CliErrors, SimulatorOverridesAndThePlantAreCheckedBeforeAnythingRuns) {
+  const std::string kart = kart::test::kart_bin();
+  // An override that names no key the simulator reads: refused with its name, in one line.
+  auto r = kart::test::run({kart, "sim", "--set", "sim.mount.pich_deg=2", "--max-sim-time-s", "1"}, 60s);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("unknown key 'pich_deg'"), std::string::npos) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  r = kart::test::run({kart, "sim", "--set", "sim.mount.pitch_deg", "--max-sim-time-s", "1"}, 60s);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("must be KEY.PATH=VALUE"), std::string::npos) << r.err;
+  r = kart::test::run({kart, "sim", "--plant-set", "vehicle.max_lat_accel_mps2=-1", "--max-sim-time-s", "1"}, 60s);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("acceleration limits must be positive"), std::string::npos) << r.err;
+  r = kart::test::run({kart, "sim", "--plant", dir_ + "/absent.yaml", "--max-sim-time-s", "1"}, 60s);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("absent.yaml: cannot open the file"), std::string::npos) << r.err;
+  // The plant is the simulated kart's: without the simulator there is none.
+  r = kart::test::run({kart, "up", "--plant", kart::test::profiles_dir() + "/kart/vehicle.yaml"}, 60s);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("--plant is the simulated kart's: it needs --sim"), std::string::npos) << r.err;
+}
+
 TEST_F(CliErrors, SubcommandsNotBuiltSaySo) {
   // Every subcommand listed either works (answers --help) or says plainly that it is not built; none pretends to
   // work. Every planned subcommand of the product is built by now, so the list itself is checked too: each of the

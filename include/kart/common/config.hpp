@@ -25,6 +25,8 @@ class Reader {
 
   /// Loads a file; the top level must be a map.
   static Reader from_file(const std::string& path);
+  /// Loads a file and applies overrides "a.b.c=VALUE" (VALUE is YAML), in order, as if the file said so.
+  static Reader from_file(const std::string& path, const std::vector<std::string>& sets);
   /// Parses YAML text (tests build their options from inline text).
   static Reader from_string(const std::string& text, const std::string& where = "<string>");
 

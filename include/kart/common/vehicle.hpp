@@ -48,6 +48,7 @@ struct VehicleParams {
 
 /// Reads the `vehicle:` map (unknown keys rejected). Angles are in degrees in the file.
 VehicleParams load_vehicle(config::Reader& reader);
-VehicleParams load_vehicle_file(const std::string& path);
+/// `sets`: overrides "vehicle.KEY=VALUE" applied to the file first (config::Reader::from_file).
+VehicleParams load_vehicle_file(const std::string& path, const std::vector<std::string>& sets = {});
 
 }  // namespace kart

@@ -78,6 +78,14 @@ struct LidarSimParams {
   double min_range_m = 0.3;             ///< nothing is returned closer than this (the sensor's blind zone)
   double range_noise_sigma_m = 0.02;    ///< Gaussian range noise; the manual's accuracy is +-3 cm
   double dropout_probability = 0.0;     ///< chance that a return is lost, 0..1
+  /// Rain or dust: the share of firings that return from a particle at a random range in
+  /// [min_range_m, spurious_max_range_m] instead of what the ray would hit, with a low reflectivity.
+  double spurious_fraction = 0.0;
+  double spurious_max_range_m = 4.0;
+  /// A blocked sector of the head's azimuth (a mast in the way): firings with the head in [from, to) degrees
+  /// (clockwise from the sensor's +x; to < from wraps through 0) return nothing. Equal: nothing blocked.
+  double blocked_from_deg = 0.0;
+  double blocked_to_deg = 0.0;
   double intensity_noise_sigma = 2.0;   ///< Gaussian noise on the reflectivity value
   double incidence_weight = 0.3;        ///< 0..1: reflectivity * ((1 - w) + w * |cos(incidence)|)
   lidar::vlp16::ReturnMode return_mode = lidar::vlp16::ReturnMode::strongest;  ///< the sensor's default
@@ -161,6 +169,8 @@ class LidarSim {
   void gather_candidates(const Eigen::Matrix3d& R_map_lidar, double az0_rad, double az1_rad);
   bool cast(const Ray& ray, Hit& hit) const;
   lidar::vlp16::Return measure(const Hit& hit, bool hit_any);
+  /// Whether the head azimuth (rad, clockwise from +x) lies in the blocked sector.
+  bool blocked(double az_rad) const;
 
   LidarSimParams params_;
   Eigen::Isometry3d T_base_lidar_;

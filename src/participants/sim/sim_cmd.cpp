@@ -24,6 +24,7 @@
 #include "kart/sim/plot.hpp"
 #include "kart/sim/track_generator.hpp"
 #include "kart/sim/track_loaders.hpp"
+#include "kart/sim/world.hpp"
 #include "sim_session.hpp"
 
 namespace kart::simulation {
@@ -32,6 +33,8 @@ constexpr const char* kLog = "sim";
 
 struct Options {
   std::string vehicle;
+  std::string plant;  // the simulated kart's own vehicle parameters; empty: the same as `vehicle`
+  std::vector<std::string> sets, plant_sets;  // overrides of the simulator's config and of the plant
   std::string config;
   std::string lidar_config;
   std::string can_config;
@@ -61,8 +64,8 @@ struct SimConfig {
   sim::TrackLoadOptions track;
 };
 
-SimConfig load_sim_config(const std::string& path) {
-  config::Reader root = config::Reader::from_file(path);
+SimConfig load_sim_config(const std::string& path, const std::vector<std::string>& sets) {
+  config::Reader root = config::Reader::from_file(path, sets);
   config::Reader r = root.child("sim");
   SimConfig c;
   auto& s = c.session;
@@ -118,6 +121,7 @@ SimConfig load_sim_config(const std::string& path) {
     t.finish();
     c.track.validate();
   }
+  sim::load_world_params(r, s.world);
   r.finish();
   root.finish();
   config::require_that(s.step_s > 0 && s.step_s <= 0.02, path, "sim.step_s", "must be in (0, 0.02] s");
@@ -187,8 +191,12 @@ class UdpSender {
 int run(const Options& o) {
   dds::Shutdown::install();
   const std::string dir = dds::profiles_dir() + "/kart/";
-  const VehicleParams vehicle = load_vehicle_file(o.vehicle.empty() ? dir + "vehicle.yaml" : o.vehicle);
-  SimConfig cfg = load_sim_config(o.config.empty() ? dir + "sim.yaml" : o.config);
+  // The simulator is the real kart: it uses the plant's parameters (grip, lags, delay, mount, CAN protocol); the
+  // stack's vehicle file is only the default for them.
+  const std::string vehicle_file = o.vehicle.empty() ? dir + "vehicle.yaml" : o.vehicle;
+  const VehicleParams vehicle = load_vehicle_file(o.plant.empty() ? vehicle_file : o.plant, o.plant_sets);
+  if (!o.plant.empty()) KART_LOG_INFO(kLog, "plant: %s (the stack's vehicle file is not used)", o.plant.c_str());
+  SimConfig cfg = load_sim_config(o.config.empty() ? dir + "sim.yaml" : o.config, o.sets);
   const lidar::LidarParams lidar_params =
       lidar::load_lidar_file(o.lidar_config.empty() ? dir + "lidar.yaml" : o.lidar_config);
   cfg.session.lockstep = o.lockstep;
@@ -306,6 +314,13 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
     [](CLI::App& sub) -> kart::cli::Runner {
       auto o = std::make_shared<kart::simulation::Options>();
       sub.add_option("--vehicle", o->vehicle, "vehicle parameters (default profiles/kart/vehicle.yaml)");
+      sub.add_option("--plant", o->plant,
+                     "the simulated kart's own vehicle parameters, where it differs from the stack's (default: "
+                     "--vehicle)");
+      sub.add_option("--set", o->sets,
+                     "override the simulator's config, e.g. --set sim.mount.pitch_deg=2 (repeatable)");
+      sub.add_option("--plant-set", o->plant_sets,
+                     "override the plant, e.g. --plant-set vehicle.steering_lag_s=0.3 (repeatable)");
       sub.add_option("--config", o->config, "simulator parameters (default profiles/kart/sim.yaml)");
       sub.add_option("--lidar-config", o->lidar_config, "the driver's LiDAR parameters (for the cut azimuth)");
       sub.add_option("--can-config", o->can_config, "the driver's CAN parameters (for the database)");

@@ -46,7 +46,9 @@ Session::Session(const SessionParams& params, const VehicleParams& vehicle, cons
         // its last packet is the one that crosses the cut and completes the cloud.
         lp.initial_azimuth_deg = std::fmod(cut_azimuth_deg + 0.05, 360.0);
         return lp;
-      }(), vehicle.T_base_lidar),
+      }(), params.world.mount.true_mount(vehicle.T_base_lidar)),
+      body_(params.world.body),
+      feedback_(params.world.feedback),
       eval_(track_, vehicle, [&] {
         // A cone is touched where the simulated cone stands: its body and its base plate, as the LiDAR sees them.
         sim::LapEvalParams lap = params.lap;
@@ -88,6 +90,7 @@ void Session::step_model_to(double t_s) {
     // lap evaluation a sample whose time does not advance).
     if (!(model_.time_s() > before_s)) continue;
     const auto& s = model_.state();
+    body_.step(model_.time_s() - before_s, s.accel_mps2, s.lat_accel_mps2);
     if (armed_) eval_.add(s.time_s, s.pose_map, s.speed_mps, s.steering_rad);
     if (std::abs(s.speed_mps) > 0.5) moved_ = true;
     if (moved_ && std::abs(s.speed_mps) < p_.lap.standstill_speed_mps) {
@@ -103,8 +106,8 @@ void Session::step_model_to(double t_s) {
 void Session::send_feedback(double t_s) {
   last_feedback_s_ = t_s;
   can::VehicleFeedback fb;
-  fb.speed_mps = model_.state().speed_mps;
-  fb.steering_rad = model_.state().steering_rad;
+  fb.speed_mps = feedback_.reported_speed(model_.state().speed_mps);
+  fb.steering_rad = feedback_.reported_steering(model_.state().steering_rad);
   fb.has_steering = true;
   fb.state = can::ControllerState::active;
   fb.source_seq_echo = last_tag_;
@@ -129,7 +132,9 @@ void Session::receive_frames(double sim_now_s, bool lockstep, bool counts_as_ans
     a.speed_mps = cmd.speed_mps;
     a.brake = cmd.brake_fraction;
     const double apply_s = lockstep ? sim_now_s + p_.lockstep_latency_s : model_.time_s();
-    model_.command(a, apply_s);
+    sim::ActuatorCommand at_wheels = a;  // an actuator off centre turns the wheels off the command
+    at_wheels.steering_rad = feedback_.wheel_angle(a.steering_rad);
+    model_.command(at_wheels, apply_s);
     last_command_ = a;
     ++commands_applied_;
     if (cmd.mode == can::DriveMode::autonomous && !armed_) {
@@ -217,7 +222,13 @@ sim::RunReport Session::run(const std::function<bool()>& stop,
   const double T = lidar_.revolution_period_s();
   std::string why;
   std::int64_t last_progress_ns = wall_start_ns_;
-  auto pose_fn = [this](double t) { return sim::base_pose_on_ground(model_.pose_at(t), p_.ground); };
+  // The body's attitude is the one at the end of the interval being generated (at most one revolution, 0.1 s,
+  // against the body's own lag of about 0.15 s).
+  auto pose_fn = [this](double t) {
+    Eigen::Isometry3d T_map_base = sim::base_pose_on_ground(model_.pose_at(t), p_.ground);
+    if (!p_.world.body.none()) T_map_base.linear() = T_map_base.linear() * body_.rotation();
+    return T_map_base;
+  };
   auto sink = [this](const lidar::vlp16::DataPacket& pkt, double stamp_s) {
     packets_(pkt.data(), pkt.size(), stamp_s);
   };

@@ -24,6 +24,7 @@
 #include "kart/sim/lidar_sim.hpp"
 #include "kart/sim/report.hpp"
 #include "kart/sim/track.hpp"
+#include "kart/sim/world.hpp"
 
 namespace kart::simulation {
 
@@ -46,6 +47,7 @@ struct SessionParams {
   sim::KartModelParams model;
   sim::GroundPlane ground;
   sim::LapEvalParams lap;
+  sim::WorldParams world;  ///< where the world differs from the stack's configuration (mount, body, feedback)
 };
 
 /// A sink for the LiDAR packets (the UDP socket, a pcap writer, or both).
@@ -83,6 +85,8 @@ class Session {
   PacketOut packets_;
   sim::KartModel model_;
   sim::LidarSim lidar_;
+  sim::BodyAttitude body_;
+  sim::FeedbackErrors feedback_;
   sim::LapEvaluator eval_;
   bool armed_ = false;
   bool have_tag_ = false;

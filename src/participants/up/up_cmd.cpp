@@ -31,6 +31,7 @@ struct Options {
   std::string plot;
   std::string pcap;
   std::string vehicle;
+  std::string plant;
   std::string config_dir;
   double timeout_s = 0.0;
   std::vector<std::string> sim_extra;
@@ -76,6 +77,7 @@ int run(const Options& o) {
   } catch (const std::invalid_argument& e) {
     throw cli::UsageError(e.what());
   }
+  if (!o.plant.empty() && !o.sim) throw cli::UsageError("--plant is the simulated kart's: it needs --sim");
   dds::Shutdown::install();
   const std::string exe = self_exe();
   const std::string cfg = o.config_dir.empty() ? dds::profiles_dir() + "/kart" : o.config_dir;
@@ -119,6 +121,17 @@ int run(const Options& o) {
       std::vector<std::string> sim = {exe,        "sim",     "--vehicle", vehicle, "--lidar-to",
                                       "127.0.0.1:" + lidar_port, "--can-bind", "127.0.0.1:" + can_port,
                                       "--laps",   std::to_string(o.laps)};
+      // The simulator reads the same folder of profiles as the stack, unless --sim-arg names a file of its own.
+      const auto named = [&](const std::string& opt) {
+        for (const auto& a : o.sim_extra)
+          if (a == opt || a.rfind(opt + "=", 0) == 0) return true;
+        return false;
+      };
+      for (const auto& [opt, file] : {std::pair<std::string, std::string>{"--config", "sim.yaml"},
+                                      {"--lidar-config", "lidar.yaml"},
+                                      {"--can-config", "can.yaml"}})
+        if (!named(opt)) sim.insert(sim.end(), {opt, cfg + "/" + file});
+      if (!o.plant.empty()) sim.insert(sim.end(), {"--plant", o.plant});
       if (!o.track.empty()) sim.insert(sim.end(), {"--track", o.track});
       if (o.lockstep) sim.push_back("--lockstep");
       if (!o.report.empty()) sim.insert(sim.end(), {"--report", o.report});
@@ -186,6 +199,8 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       sub.add_option("--plot", o->plot, "write the lap picture (PNG) here");
       sub.add_option("--pcap", o->pcap, "also write the simulated LiDAR packets to this pcap");
       sub.add_option("--vehicle", o->vehicle, "vehicle parameters (default: profiles/kart/vehicle.yaml)");
+      sub.add_option("--plant", o->plant,
+                     "with --sim: the simulated kart's own vehicle parameters (default: the stack's --vehicle)");
       sub.add_option("--config-dir", o->config_dir, "folder with lidar/perception/planner/can/sim.yaml");
       sub.add_option("--timeout-s", o->timeout_s, "stop the simulation after this much wall-clock time");
       sub.add_option("--sim-arg", o->sim_extra, "pass an extra argument to `kart sim` (repeatable)");
