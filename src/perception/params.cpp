@@ -91,6 +91,16 @@ void PerceptionParams::validate() const {
   require_that(memory.margin_m >= 0.0 && memory.margin_m <= 2.0, w, "memory.margin_m", "must be in [0, 2] m");
   require_that(memory.max_gap_revolutions >= 1 && memory.max_gap_revolutions <= 100, w,
                "memory.max_gap_revolutions", "must be in [1, 100]");
+  require_that(memory.register_gate_m > 0.0 && memory.register_gate_m <= 2.0, w, "memory.register_gate_m",
+               "must be in (0, 2] m");
+  require_that(memory.register_iterations >= 1 && memory.register_iterations <= 20, w,
+               "memory.register_iterations", "must be in [1, 20]");
+  require_that(memory.register_min_matches >= 3 && memory.register_min_matches <= 10000, w,
+               "memory.register_min_matches", "must be in [3, 10000]");
+  require_that(memory.register_max_shift_m > 0.0 && memory.register_max_shift_m <= 3.0, w,
+               "memory.register_max_shift_m", "must be in (0, 3] m");
+  require_that(memory.register_max_turn_deg > 0.0 && memory.register_max_turn_deg <= 30.0, w,
+               "memory.register_max_turn_deg", "must be in (0, 30] deg");
   require_that(memory.keep_revolutions >= 0 && memory.keep_revolutions <= 100, w, "memory.keep_revolutions",
                "must be in [0, 100] (0: the blind zone only)");
   require_that(blur.link_cost > 0.0 && blur.link_cost <= 200.0, w, "blur.link_cost", "must be in (0, 200]");
@@ -143,6 +153,12 @@ PerceptionParams load_perception(config::Reader& r) {
     c.get("margin_m", p.memory.margin_m);
     c.get("max_gap_revolutions", p.memory.max_gap_revolutions);
     c.get("keep_revolutions", p.memory.keep_revolutions);
+    c.get("register_scan", p.memory.register_scan);
+    c.get("register_gate_m", p.memory.register_gate_m);
+    c.get("register_iterations", p.memory.register_iterations);
+    c.get("register_min_matches", p.memory.register_min_matches);
+    c.get("register_max_shift_m", p.memory.register_max_shift_m);
+    c.get("register_max_turn_deg", p.memory.register_max_turn_deg);
     c.finish();
   }
   {
@@ -234,7 +250,12 @@ std::string describe(const PerceptionParams& p) {
     << "  memory: {enabled: " << (p.memory.enabled ? "true" : "false")
     << ", lowest_beam_deg: " << p.memory.lowest_beam_deg << ", min_obstacle_height_m: " << p.memory.min_obstacle_height_m
     << ", margin_m: " << p.memory.margin_m << ", max_gap_revolutions: " << p.memory.max_gap_revolutions
-    << ", keep_revolutions: " << p.memory.keep_revolutions << "}\n";
+    << ", keep_revolutions: " << p.memory.keep_revolutions
+    << ", register_scan: " << (p.memory.register_scan ? "true" : "false")
+    << ", register_gate_m: " << p.memory.register_gate_m << ", register_iterations: " << p.memory.register_iterations
+    << ", register_min_matches: " << p.memory.register_min_matches
+    << ", register_max_shift_m: " << p.memory.register_max_shift_m
+    << ", register_max_turn_deg: " << p.memory.register_max_turn_deg << "}\n";
   return o.str();
 }
 

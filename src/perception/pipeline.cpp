@@ -126,6 +126,88 @@ struct Pipeline::Impl {
     return in_zone(q, memory_radius_m) || age <= params.memory.keep_revolutions;
   }
 
+  // Scan-to-map registration (MemoryParams::register_scan): a 2D rigid ICP of the carried points against the
+  // occupied cells of this scan, nearest cell within the gate, closed-form (centroids and the cross-covariance)
+  // at each iteration. The blind zone's points are left out of the match (the scan cannot see there) but are
+  // moved with the rest.
+  void register_memory(double lidar_height_m, FrameStats& stats) {
+    const MemoryParams& mp = params.memory;
+    if (!memory_on() || !mp.register_scan || carried.empty() || occupied.empty()) return;
+    const double res = params.grid.resolution_m, inv_res = 1.0 / res;
+    const double zone_m = blind_radius(lidar_height_m);
+    const int reach = std::max(1, static_cast<int>(std::ceil(mp.register_gate_m * inv_res)));
+    const double gate2 = mp.register_gate_m * mp.register_gate_m;
+    double th = 0.0, tx = 0.0, ty = 0.0;  // the correction so far: p' = R(th) p + t
+    std::size_t matches = 0;
+    for (int it = 0; it < mp.register_iterations; ++it) {
+      const double c = std::cos(th), s = std::sin(th);
+      double sp_x = 0, sp_y = 0, sq_x = 0, sq_y = 0, spp = 0, sxx = 0, sxy = 0;
+      std::size_t n = 0;
+      for (std::size_t i = 0; i < carried.size(); ++i) {
+        if (!keeps(carried[i], carried_age[i])) continue;
+        const Eigen::Vector2f& q0 = carried[i];
+        if (in_zone(q0, zone_m)) continue;
+        const double px = c * q0.x() - s * q0.y() + tx, py = s * q0.x() + c * q0.y() + ty;
+        const int row = static_cast<int>(std::floor((px - origin_x_m) * inv_res));
+        const int col = static_cast<int>(std::floor((origin_y_m - py) * inv_res));
+        double best = gate2, bx = 0, by = 0;
+        for (int r = std::max(0, row - reach); r <= std::min(rows - 1, row + reach); ++r) {
+          const std::uint8_t* line = occupancy.data() + static_cast<std::size_t>(r) * cols;
+          const double cx = origin_x_m + (r + 0.5) * res;
+          for (int k = std::max(0, col - reach); k <= std::min(cols - 1, col + reach); ++k) {
+            if (!line[k]) continue;
+            const double cy = origin_y_m - (k + 0.5) * res;
+            const double d2 = (cx - px) * (cx - px) + (cy - py) * (cy - py);
+            if (d2 < best) {
+              best = d2;
+              bx = cx;
+              by = cy;
+            }
+          }
+        }
+        if (best >= gate2) continue;
+        ++n;
+        sp_x += px;
+        sp_y += py;
+        sq_x += bx;
+        sq_y += by;
+        spp += px * px + py * py;
+        sxx += px * bx + py * by;  // sum of p . q
+        sxy += px * by - py * bx;  // sum of p x q
+      }
+      matches = n;
+      if (n < static_cast<std::size_t>(mp.register_min_matches)) break;
+      const double inv_n = 1.0 / static_cast<double>(n);
+      const double mpx = sp_x * inv_n, mpy = sp_y * inv_n, mqx = sq_x * inv_n, mqy = sq_y * inv_n;
+      const double a = sxx - n * (mpx * mqx + mpy * mqy);  // centred sum of p . q
+      const double b = sxy - n * (mpx * mqy - mpy * mqx);  // centred sum of p x q
+      const double spread = spp * inv_n - (mpx * mpx + mpy * mpy);
+      // Points bunched together (one cone) fix no rotation: then the shift alone.
+      const double dth = spread > 1.0 ? std::atan2(b, a) : 0.0;
+      const double cd = std::cos(dth), sd = std::sin(dth);
+      const double dx = mqx - (cd * mpx - sd * mpy), dy = mqy - (sd * mpx + cd * mpy);
+      // Compose: p'' = R(dth) (R(th) p + t) + d.
+      const double ntx = cd * tx - sd * ty + dx, nty = sd * tx + cd * ty + dy;
+      th += dth;
+      tx = ntx;
+      ty = nty;
+      if (std::abs(dth) < 1e-4 && std::hypot(dx, dy) < 0.005) break;
+    }
+    stats.memory_matches = matches;
+    if (matches < static_cast<std::size_t>(mp.register_min_matches)) return;
+    const double max_turn = mp.register_max_turn_deg * 3.14159265358979323846 / 180.0;
+    if (std::hypot(tx, ty) > mp.register_max_shift_m || std::abs(th) > max_turn) return;  // not trusted
+    // Below a cell's quarter and a tenth of a degree the fit is the cells' quantisation, not the odometry's
+    // error: taken every revolution, it would walk the points the scan cannot see (the blind zone while the kart
+    // stands) away from where they are.
+    if (std::hypot(tx, ty) < 0.25 * res && std::abs(th) < 0.1 * 3.14159265358979323846 / 180.0) return;
+    const float c = static_cast<float>(std::cos(th)), s = static_cast<float>(std::sin(th));
+    for (auto& q : carried) q = Eigen::Vector2f(c * q.x() - s * q.y() + static_cast<float>(tx),
+                                                s * q.x() + c * q.y() + static_cast<float>(ty));
+    stats.memory_shift_m = std::hypot(tx, ty);
+    stats.memory_turn_rad = th;
+  }
+
   // Adds the carried obstacles the scan does not show to the occupancy, and keeps every occupied cell of the zone
   // (and, with the local map, of the whole grid).
   void merge(double lidar_height_m, FrameStats& stats) {
@@ -374,6 +456,7 @@ bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, 
     out.z = q.z();
     m.non_ground.points.push_back(out);
   }
+  m.register_memory(stats.lidar_height_m, stats);
   m.merge(stats.lidar_height_m, stats);
   const std::int64_t t3 = clock::mono_ns();
   stats.flatten_ns = t3 - t2;

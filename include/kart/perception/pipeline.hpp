@@ -53,6 +53,11 @@ struct FrameStats {
   double memory_radius_m = 0.0;     ///< the blind zone's radius round the LiDAR this frame (0: memory off)
   std::size_t remembered_cells = 0; ///< occupied cells carried from earlier frames (in the blind zone, not seen now)
   bool memory_reset = false;        ///< the memory started afresh (no odometry, a gap, a reset)
+  /// Scan-to-map registration: remembered points matched with this scan, and the correction applied to the
+  /// carried memory (0 when none was taken).
+  std::size_t memory_matches = 0;
+  double memory_shift_m = 0.0;
+  double memory_turn_rad = 0.0;
   GridQuality quality = GridQuality::empty;
   const char* reason = "";
 };

@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <random>
 #include <string>
 
 #include "kart/perception/pipeline.hpp"
@@ -616,6 +618,59 @@ TEST(LocalMap, AConeSeenOnceStaysWhereItIsForKeepRevolutionsThenGoes) {
       EXPECT_EQ(occupied_near(expected), 0) << "revolution " << seq << ": kept longer than keep_revolutions";
     }
   }
+}
+
+// The kart drives straight at 10 m/s between two rows of cones 5 m apart along x, while its odometry says 5 %
+// too fast and turning 0.166 rad/s to the left (a 1 deg steering offset at 10 m/s), with noise on both; a cone
+// outside the corridor is seen for three revolutions and then hidden. Returns how far from its true place
+// (in the base frame) the local map holds that cone after `revolutions`, or a negative number when it holds
+// nothing within 2 m of it (the nearest boundary cone is 3.5 m from it).
+double remembered_cone_error_m(bool register_scan, int revolutions) {
+  PerceptionParams params = defaults_from_profile();
+  params.memory.register_scan = register_scan;
+  Pipeline pipe(params, kTBaseLidar);
+  CostGrid grid;
+  FrameStats stats;
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const Eigen::Vector2d hidden(15.0, 6.0);  // world = base at revolution 0
+  double x_kart = 0.0;
+  for (int k = 0; k <= revolutions; ++k) {
+    SceneSpec scene;
+    scene.seed = 100 + static_cast<std::uint64_t>(k);
+    for (double x = -20.0; x <= 80.0; x += 5.0)
+      for (double y : {-2.5, 2.5}) scene.cones.push_back(synthetic::Cone{x - x_kart, y, 0.7, 0.15, 0.025});
+    if (k < 3) scene.cones.push_back(synthetic::Cone{hidden.x() - x_kart, hidden.y(), 0.7, 0.15, 0.025});
+    PointCloud cloud = synthetic::render(scene).cloud_lidar;
+    cloud.seq = static_cast<std::uint32_t>(k + 1);
+    Odometry odo;
+    odo.known = true;
+    odo.speed_mps = 10.0 * 1.05 + 0.1 * noise(rng);
+    odo.yaw_rate_radps = 10.0 * std::tan(1.0 * kDeg) / 1.05 + 0.08 * noise(rng);
+    pipe.process(cloud, odo, grid, stats);
+    x_kart += 1.0;  // 10 m/s for one 0.1 s revolution
+  }
+  x_kart -= 1.0;
+  const Eigen::Vector2d truth(hidden.x() - x_kart, hidden.y());
+  double best = -1.0;
+  for (const auto& q : pipe.remembered()) {
+    const double d = (q.cast<double>() - truth).norm();
+    if (d < 2.0 && (best < 0 || d < best)) best = d;
+  }
+  return best;
+}
+
+TEST(LocalMap, RemembersAConeWithin20CentimetresOver25MetresOfOdometryThatIsOff) {
+  // 25 m of driving (25 revolutions, inside keep_revolutions = 30) after the cone was last seen.
+  const double with = remembered_cone_error_m(true, 27);
+  EXPECT_GE(with, 0.0) << "the cone is gone from the local map";
+  EXPECT_LE(with, 0.2) << "registered against the scans, the map must not drift";
+  // The same odometry without the registration: the carried map turns with the odometry's error (0.4 rad over
+  // the 2.5 s), the cone is metres off, which is what the registration is for.
+  const double without = remembered_cone_error_m(false, 27);
+  EXPECT_TRUE(without < 0.0 || without > 1.0) << without;
+  std::printf("hidden cone after 25 m: %.3f m off with the registration, %s without\n", with,
+              without < 0 ? "nothing within 2 m" : (std::to_string(without) + " m off").c_str());
 }
 
 // --- bad input ---
