@@ -32,6 +32,12 @@ perception:
     margin_m: 0.3
     max_gap_revolutions: 5       # a longer gap between clouds (or no odometry) starts the memory afresh
     keep_revolutions: 30         # the local map: obstacles anywhere in the grid for 3 s after last seen
+    register_scan: true          # align the carried map with each revolution (ICP), so odometry errors do not add up
+    register_gate_m: 0.5         # a remembered point matches the nearest occupied cell this close
+    register_iterations: 3
+    register_min_matches: 15
+    register_max_shift_m: 0.6    # a larger correction is not trusted: the odometry alone
+    register_max_turn_deg: 4.0
   blur:
     sigma_m: 1.0                 # paper mode, and fast mode without auto_tune
     auto_tune: true

@@ -150,6 +150,8 @@ std::string describe_transports(const eprosima::fastdds::dds::DomainParticipantQ
 }
 }  // namespace
 
+int domain_of(const DdsOptions& options) { return resolve_domain(options); }
+
 void add_dds_options(CLI::App& app, DdsOptions& o) {
   app.add_option("--dds-profiles", o.profiles_file,
                  "Fast DDS XML profiles file (default: $FASTRTPS_DEFAULT_PROFILES_FILE, else profiles/dds/single_host.xml)");

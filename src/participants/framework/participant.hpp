@@ -50,6 +50,8 @@ struct DdsOptions {
 /// --dds-identity.
 void add_dds_options(CLI::App& app, DdsOptions& options);
 
+/// The DDS domain the options select (--domain, else KART_DOMAIN_ID, else ROS_DOMAIN_ID, else 0).
+int domain_of(const DdsOptions& options);
 /// The security folder the options select (--dds-security, else KART_DDS_SECURITY), absolute; empty: none.
 std::string resolve_security_dir(const DdsOptions& options);
 /// The identity a participant named `participant_name` ("kart_planner") uses when --dds-identity is not given:

@@ -38,23 +38,12 @@ struct Options {
   dds::DdsOptions dds;
 };
 
-// A free UDP port on 127.0.0.1, found by binding port 0. The port is released before the child binds it; on a
-// single host nothing else is handing out ports in that instant.
-int free_udp_port() {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  a.sin_port = 0;
-  socklen_t len = sizeof a;
-  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
-      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
-    if (fd >= 0) ::close(fd);
-    throw std::runtime_error("cannot find a free UDP port on 127.0.0.1");
-  }
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
+// The simulator's LiDAR and CAN ports: inside the DDS domain's own port block (7400 + 250 * domain), above the
+// ports its participants use (+0..+31 for a dozen participants; Fast DDS's unicast ports are 7410 + 250 * domain +
+// 2 * participant id), so two runs on two domains never take the same port. (A port found by binding port 0 and
+// released for the child to bind could be handed to another run's socket in between: two runs at once on the
+// same machine failed so.)
+int domain_udp_port(int domain, int k) { return 7400 + 250 * domain + 200 + k; }
 
 std::vector<std::string> dds_args(const dds::DdsOptions& d) {
   std::vector<std::string> a;
@@ -88,8 +77,9 @@ int run(const Options& o) {
     a.insert(a.end(), common.begin(), common.end());
     return a;
   };
-  const std::string lidar_port = std::to_string(o.sim ? free_udp_port() : 2368);
-  const std::string can_port = std::to_string(free_udp_port());
+  const int domain = dds::domain_of(o.dds);
+  const std::string lidar_port = std::to_string(o.sim ? domain_udp_port(domain, 0) : 2368);
+  const std::string can_port = std::to_string(domain_udp_port(domain, 1));
 
   Supervisor sup;
   try {
