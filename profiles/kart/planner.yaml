@@ -27,7 +27,7 @@ planner:
     mode: fast                   # paper (constant speed) | fast (curvature, cost, accel limits)
     constant_speed_mps: 6.85     # the paper's average speed
     max_speed_mps: 12.0
-    lat_accel_margin: 0.8        # fraction of vehicle.max_lat_accel_mps2 used in turns
+    lat_accel_margin: 0.75       # fraction of vehicle.max_lat_accel_mps2 used in turns: room for a grip 25 % below it
     min_turn_speed_mps: 2.0
     curvature_window_m: 5.0      # half-width of the local fit that gives the path's curvature
     free_cost: 60                # the valley floor (walls ~15, valley term ~20) does not slow the kart

@@ -123,7 +123,9 @@ TEST_F(Laps, FastModeDrivesFiveCleanLapsAQuarterFasterThanConstantSpeedWithStead
   EXPECT_EQ(number(fast.report, "cone_hits"), 0);
   EXPECT_FALSE(boolean(fast.report, "off_track"));
   EXPECT_GE(number(fast.report, "avg_speed_mps"), 1.25 * number(paper.report, "avg_speed_mps"));
-  EXPECT_GE(number(fast.report, "avg_speed_mps"), 10.2);
+  // 10.30 m/s with 0.8 of the configured grip in turns, 10.20-10.22 with 0.75 (planner.yaml: a kart with 0.7 g where
+  // 0.9 g is configured ran wide into the hairpin with 0.8); 10.1 leaves room for the run-to-run spread.
+  EXPECT_GE(number(fast.report, "avg_speed_mps"), 10.1);
   EXPECT_LE(number(fast.report, "frames_dropped"), 2);
   const auto fast_laps = list(fast.report, "lap_times_s");
   ASSERT_EQ(fast_laps.size(), 5u);

@@ -1,8 +1,5 @@
 // `kart up`: starts the participants as separate processes (driver, perception, planner, and the simulator with
 // --sim), forwards SIGINT/SIGTERM, stops them all cleanly, and says which one died if one does.
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
