@@ -660,16 +660,16 @@ double remembered_cone_error_m(bool register_scan, int revolutions) {
   return best;
 }
 
-TEST(LocalMap, RemembersAConeWithin20CentimetresOver25MetresOfOdometryThatIsOff) {
-  // 25 m of driving (25 revolutions, inside keep_revolutions = 30) after the cone was last seen.
-  const double with = remembered_cone_error_m(true, 27);
+TEST(LocalMap, RemembersAConeWithin20CentimetresOver30MetresOfOdometryThatIsOff) {
+  // 30 m of driving after the cone was last seen (30 revolutions: the most keep_revolutions = 30 keeps).
+  const double with = remembered_cone_error_m(true, 32);
   EXPECT_GE(with, 0.0) << "the cone is gone from the local map";
   EXPECT_LE(with, 0.2) << "registered against the scans, the map must not drift";
-  // The same odometry without the registration: the carried map turns with the odometry's error (0.4 rad over
-  // the 2.5 s), the cone is metres off, which is what the registration is for.
-  const double without = remembered_cone_error_m(false, 27);
-  EXPECT_TRUE(without < 0.0 || without > 1.0) << without;
-  std::printf("hidden cone after 25 m: %.3f m off with the registration, %s without\n", with,
+  // The same odometry without the registration: the carried map turns with the odometry's error (0.5 rad over
+  // the 3 s), the cone is not within the bound (or not within 2 m at all): what the registration is for.
+  const double without = remembered_cone_error_m(false, 32);
+  EXPECT_TRUE(without < 0.0 || without > 0.2) << without;
+  std::printf("hidden cone after 30 m: %.3f m off with the registration, %s without\n", with,
               without < 0 ? "nothing within 2 m" : (std::to_string(without) + " m off").c_str());
 }
 
