@@ -41,22 +41,22 @@ Reader Reader::from_file(const std::string& path, const std::vector<std::string>
     } catch (const YAML::Exception& e) {
       throw ConfigError(path + ": override '" + set + "': the value does not parse as YAML: " + e.msg);
     }
-    // Walk the dotted path, creating maps where absent (the strict readers reject a key nobody reads).
-    std::vector<YAML::Node> chain{r.node_};
+    // Walk the dotted path, creating maps where absent (the strict readers reject a key nobody reads). A
+    // YAML::Node assigned with = overwrites what it refers to; reset() moves it to the child instead.
+    YAML::Node at = r.node_;
     std::size_t b = 0;
     for (;;) {
       const auto dot = key.find('.', b);
       const std::string part = key.substr(b, dot == std::string::npos ? std::string::npos : dot - b);
       if (part.empty()) throw ConfigError(path + ": override '" + set + "': empty part in the key");
-      YAML::Node parent = chain.back();
-      if (!parent.IsMap())
+      if (!at.IsMap())
         throw ConfigError(path + ": override '" + set + "': '" + part + "' is inside a value, not a map");
       if (dot == std::string::npos) {
-        parent[part] = value_node;
+        at[part] = value_node;
         break;
       }
-      if (!parent[part].IsDefined() || parent[part].IsNull()) parent[part] = YAML::Node(YAML::NodeType::Map);
-      chain.push_back(parent[part]);
+      if (!at[part].IsDefined() || at[part].IsNull()) at[part] = YAML::Node(YAML::NodeType::Map);
+      at.reset(at[part]);
       b = dot + 1;
     }
   }

@@ -99,7 +99,7 @@ void PerceptionParams::validate() const {
                "memory.register_min_matches", "must be in [3, 10000]");
   require_that(memory.register_max_shift_m > 0.0 && memory.register_max_shift_m <= 3.0, w,
                "memory.register_max_shift_m", "must be in (0, 3] m");
-  require_that(memory.register_max_turn_deg > 0.0 && memory.register_max_turn_deg <= 30.0, w,
+  require_that(memory.register_max_turn_rad > 0.0 && memory.register_max_turn_rad <= 30.0 / kRadToDeg, w,
                "memory.register_max_turn_deg", "must be in (0, 30] deg");
   require_that(memory.keep_revolutions >= 0 && memory.keep_revolutions <= 100, w, "memory.keep_revolutions",
                "must be in [0, 100] (0: the blind zone only)");
@@ -158,7 +158,7 @@ PerceptionParams load_perception(config::Reader& r) {
     c.get("register_iterations", p.memory.register_iterations);
     c.get("register_min_matches", p.memory.register_min_matches);
     c.get("register_max_shift_m", p.memory.register_max_shift_m);
-    c.get("register_max_turn_deg", p.memory.register_max_turn_deg);
+    c.get_deg_as_rad("register_max_turn_deg", p.memory.register_max_turn_rad);
     c.finish();
   }
   {
@@ -255,7 +255,7 @@ std::string describe(const PerceptionParams& p) {
     << ", register_gate_m: " << p.memory.register_gate_m << ", register_iterations: " << p.memory.register_iterations
     << ", register_min_matches: " << p.memory.register_min_matches
     << ", register_max_shift_m: " << p.memory.register_max_shift_m
-    << ", register_max_turn_deg: " << p.memory.register_max_turn_deg << "}\n";
+    << ", register_max_turn_deg: " << p.memory.register_max_turn_rad * kRadToDeg << "}\n";
   return o.str();
 }
 

@@ -16,6 +16,8 @@ constexpr const char* kLog = "perception";
 constexpr int kPlaneFallbackFrames = 10;
 // Seconds per revolution until a cloud's point times measure it: a VLP-16 at its default 600 rpm.
 constexpr double kDefaultScanPeriodS = 0.1;
+// Registration corrections below a quarter cell and this turn are the cells' quantisation (register_memory).
+constexpr double kRegisterMinTurnRad = 0.1 * 3.14159265358979323846 / 180.0;
 
 enum class Cls : std::uint8_t { ground, obstacle, below, above };
 }  // namespace
@@ -195,12 +197,12 @@ struct Pipeline::Impl {
     }
     stats.memory_matches = matches;
     if (matches < static_cast<std::size_t>(mp.register_min_matches)) return;
-    const double max_turn = mp.register_max_turn_deg * 3.14159265358979323846 / 180.0;
-    if (std::hypot(tx, ty) > mp.register_max_shift_m || std::abs(th) > max_turn) return;  // not trusted
+    // Not trusted: the odometry alone.
+    if (std::hypot(tx, ty) > mp.register_max_shift_m || std::abs(th) > mp.register_max_turn_rad) return;
     // Below a cell's quarter and a tenth of a degree the fit is the cells' quantisation, not the odometry's
     // error: taken every revolution, it would walk the points the scan cannot see (the blind zone while the kart
     // stands) away from where they are.
-    if (std::hypot(tx, ty) < 0.25 * res && std::abs(th) < 0.1 * 3.14159265358979323846 / 180.0) return;
+    if (std::hypot(tx, ty) < 0.25 * res && std::abs(th) < kRegisterMinTurnRad) return;
     const float c = static_cast<float>(std::cos(th)), s = static_cast<float>(std::sin(th));
     for (auto& q : carried) q = Eigen::Vector2f(c * q.x() - s * q.y() + static_cast<float>(tx),
                                                 s * q.x() + c * q.y() + static_cast<float>(ty));

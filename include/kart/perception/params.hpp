@@ -171,13 +171,13 @@ struct MemoryParams {
   /// off centre, noise) do not build up in the local map: a 1 deg steering offset at 10 m/s turns the carried map
   /// 0.17 rad/s against the world, 0.5 rad over the 3 s it is kept. Each remembered point is matched with the
   /// nearest occupied cell within register_gate_m; the correction is taken when at least register_min_matches
-  /// points match and it is within register_max_shift_m and register_max_turn_deg (else the odometry alone).
+  /// points match and it is within register_max_shift_m and register_max_turn (else the odometry alone).
   bool register_scan = true;
   double register_gate_m = 0.5;
   int register_iterations = 3;
   int register_min_matches = 15;
   double register_max_shift_m = 0.6;
-  double register_max_turn_deg = 4.0;
+  double register_max_turn_rad = 0.06981317007977318;  ///< 4 deg (`register_max_turn_deg` in the file)
 };
 
 struct PerceptionParams {
