@@ -19,10 +19,22 @@ sim:
     blocked_from_deg: 0.0         # a blocked sector of the head's azimuth, clockwise from the sensor's +x
     blocked_to_deg: 0.0           #   (equal: none)
     seed: 1
-  ground:
+  ground:                       # the kart rests on it by its four wheels, so it pitches and rolls with it
     height_m: 0.0
-    slope_x_deg: 0.0
-    slope_y_deg: 0.0
+    slope_x_deg: 0.0              # grade along map x (2.29 deg = 4 %); on a closed track: uphill and downhill
+    slope_y_deg: 0.0              # banking along map y
+    hill:                         # a round crest (height_m > 0) or dip (< 0), raised-cosine profile
+      height_m: 0.0
+      diameter_m: 30.0
+      at_m: 0.0                   #   centred on the centreline this far along the track (or x_m/y_m instead)
+    bumps:                        # sin(2 pi x / L) + sin(2 pi y / L), trough to top height_m
+      height_m: 0.0
+      wavelength_m: 2.0
+  obstacle:                     # a stationary box on the track (size_m 0: none); touching it counts like a cone
+    size_m: 0.0                   # side of its square footprint (0.5: a 0.5 m cube with height_m 0.5)
+    height_m: 0.5
+    at_m: 100.0                   # this far along the centreline from the start
+    offset_m: 0.0                 # from the centreline, + = left
   # Where the world differs from the stack's configuration (all nominal here). The simulated kart's own grip, lags
   # and delay are its plant file: kart sim --plant FILE (default: the stack's vehicle file).
   mount:                        # the LiDAR's true mount against the plant's T_base_lidar

@@ -50,19 +50,30 @@ bool LapEvaluator::touches(const Pose2& T_map_base, double cone_x_m, double cone
   const double qx = std::max({x_min - px, 0.0, px - x_max});
   const double qy = std::max({-y_half - py, 0.0, py - y_half});
   if (qx * qx + qy * qy <= params_.cone_radius_m * params_.cone_radius_m) return true;
-  const double h = params_.cone_plate_half_width_m;
+  return touches_square(T_map_base, cone_x_m, cone_y_m, params_.cone_plate_half_width_m);
+}
+
+bool LapEvaluator::touches_square(const Pose2& T_map_base, double x_m, double y_m, double h) const {
   if (h <= 0.0) return false;
-  // The plate: a square aligned with the map against the outline, a rectangle turned by the yaw. Two rectangles
+  const double cy = std::cos(T_map_base.yaw_rad), sy = std::sin(T_map_base.yaw_rad);
+  const double x_min = -vehicle_.rear_overhang_m, x_max = vehicle_.length_m - vehicle_.rear_overhang_m;
+  const double y_half = vehicle_.width_m / 2.0;
+  // A square aligned with the map against the outline, a rectangle turned by the yaw. Two rectangles
   // overlap unless one of their four edge directions separates them.
   const double a = 0.5 * (x_max - x_min), b = y_half;            // the outline's half extents along x and y of base
   const double cx = T_map_base.x_m + cy * (x_min + a), cyy = T_map_base.y_m + sy * (x_min + a);  // its centre
-  const double ex = cone_x_m - cx, ey = cone_y_m - cyy;
+  const double ex = x_m - cx, ey = y_m - cyy;
   const double acy = std::abs(cy), asy = std::abs(sy);
   if (std::abs(ex * cy + ey * sy) > a + h * (acy + asy)) return false;   // the kart's forward axis
   if (std::abs(-ex * sy + ey * cy) > b + h * (asy + acy)) return false;  // the kart's left axis
   if (std::abs(ex) > h + a * acy + b * asy) return false;                 // the map's x axis
   if (std::abs(ey) > h + a * asy + b * acy) return false;                 // the map's y axis
   return true;
+}
+
+void LapEvaluator::set_obstacles(std::vector<Obstacle> obstacles) {
+  obstacles_ = std::move(obstacles);
+  obstacle_hit_.assign(obstacles_.size(), 0);
 }
 
 namespace {
@@ -114,6 +125,12 @@ double LapEvaluator::final_cone_clearance_m() const {
 }
 
 void LapEvaluator::check_cones(const Pose2& T_map_base) {
+  for (std::size_t k = 0; k < obstacles_.size(); ++k) {
+    if (obstacle_hit_[k] || !touches_square(T_map_base, obstacles_[k].x_m, obstacles_[k].y_m, obstacles_[k].half_width_m))
+      continue;
+    obstacle_hit_[k] = 1;
+    ++summary_.obstacle_hits;
+  }
   if (buckets_.empty()) return;
   const Point2 c = footprint_centre(T_map_base);
   const int bx = static_cast<int>(std::floor((c.x_m - min_x_m_) / bucket_m_));

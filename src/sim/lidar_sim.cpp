@@ -47,6 +47,37 @@ const char* mode_name(vlp::ReturnMode m) {
   return "?";
 }
 
+// The entry of a ray into an axis-aligned box: slab test. Returns the entry distance below `best` with the
+// entered face's axis and outward sign, or false.
+bool enter_box(const double org[3], const double dir[3], const double lo[3], const double hi[3], double best,
+               double& t_enter, int& enter_axis, double& enter_sign) {
+  t_enter = 0.0;
+  double t_exit = best;
+  enter_axis = -1;
+  enter_sign = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(dir[a]) < 1e-12) {
+      if (org[a] < lo[a] || org[a] > hi[a]) return false;
+      continue;
+    }
+    double t0 = (lo[a] - org[a]) / dir[a];
+    double t1 = (hi[a] - org[a]) / dir[a];
+    double sign = -1.0;  // entering through the low face: normal points to -axis
+    if (t0 > t1) {
+      std::swap(t0, t1);
+      sign = 1.0;
+    }
+    if (t0 > t_enter) {
+      t_enter = t0;
+      enter_axis = a;
+      enter_sign = sign;
+    }
+    t_exit = std::min(t_exit, t1);
+    if (t_enter > t_exit) return false;
+  }
+  return enter_axis >= 0 && t_enter > 1e-6 && t_enter < best;
+}
+
 }  // namespace
 
 ConeShape ConeShape::fs_small(double x_m, double y_m) {
@@ -68,21 +99,6 @@ ConeShape ConeShape::kart_tall(double x_m, double y_m) {
   c.stripe_bottom_m = 0.30;
   c.stripe_top_m = 0.45;
   return c;
-}
-
-Eigen::Isometry3d base_pose_on_ground(const Pose2& pose_map, const GroundPlane& ground) {
-  const double c = std::cos(pose_map.yaw_rad);
-  const double s = std::sin(pose_map.yaw_rad);
-  const Eigen::Vector3d z_axis = ground.normal();
-  const Eigen::Vector3d x_axis = Eigen::Vector3d(c, s, ground.slope_x * c + ground.slope_y * s).normalized();
-  const Eigen::Vector3d y_axis = z_axis.cross(x_axis);
-  Eigen::Isometry3d T_map_base = Eigen::Isometry3d::Identity();
-  T_map_base.linear().col(0) = x_axis;
-  T_map_base.linear().col(1) = y_axis;
-  T_map_base.linear().col(2) = z_axis;
-  T_map_base.translation() =
-      Eigen::Vector3d(pose_map.x_m, pose_map.y_m, ground.height_at(pose_map.x_m, pose_map.y_m));
-  return T_map_base;
 }
 
 void LidarSimParams::validate() const {
@@ -164,17 +180,29 @@ LidarSim::LidarSim(const LidarSimParams& params, const Eigen::Isometry3d& T_base
   content_.product = vlp::kProductVlp16;
 }
 
-void LidarSim::set_ground(const GroundPlane& ground) {
-  config::require_that(std::isfinite(ground.height_m) && std::isfinite(ground.slope_x) &&
-                           std::isfinite(ground.slope_y) && std::abs(ground.slope_x) < 0.5 &&
-                           std::abs(ground.slope_y) < 0.5,
-                       "lidar", "ground", "height and slopes must be finite, slopes below 0.5 (a gentle grade)");
+void LidarSim::set_ground(const GroundSurface& ground) {
+  ground.validate();
   ground_ = ground;
   // Cones stand on the ground: re-derive their heights.
   std::vector<ConeShape> shapes;
   shapes.reserve(cones_.size());
   for (const auto& c : cones_) shapes.push_back(c.shape);
   set_cones(shapes);
+  const std::vector<BoxShape> boxes = boxes_;
+  set_boxes(boxes);
+}
+
+void LidarSim::set_boxes(std::span<const BoxShape> boxes) {
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    const BoxShape& b = boxes[i];
+    const std::string key = "boxes[" + std::to_string(i) + "]";
+    config::require_that(std::isfinite(b.x_m) && std::isfinite(b.y_m), "lidar", key, "position must be finite");
+    config::require_that(b.half_width_m > 0.0 && b.half_width_m < 5.0 && b.height_m > 0.0 && b.height_m < 3.0,
+                         "lidar", key, "half_width_m must be in (0, 5) m and height_m in (0, 3) m");
+  }
+  boxes_.assign(boxes.begin(), boxes.end());
+  box_z_base_m_.clear();
+  for (const BoxShape& b : boxes_) box_z_base_m_.push_back(ground_.height_at(b.x_m, b.y_m));
 }
 
 void LidarSim::set_cones(std::span<const ConeShape> cones) {
@@ -327,20 +355,91 @@ void LidarSim::gather_candidates(const Eigen::Matrix3d& R_map_lidar, double az0_
   }
 }
 
+bool LidarSim::cast_relief(const Ray& ray, double max_t, double& t_hit) const {
+  // Marches along the ray with steps that cannot pass through the ground: the gap above the ground closes at most
+  // as fast as the ray falls against the plane plus the relief's steepest slope, so a step of gap / that rate
+  // stays above it. Steps are at least kMinStep (a crossing is then bracketed and bisected); the march runs only
+  // where the ray lies within the relief's height band above the plane.
+  constexpr double kMinStepM = 0.2;
+  constexpr double kHitM = 0.002;
+  constexpr int kMaxSteps = 400;
+  const Eigen::Vector3d& o = ray.origin;
+  const Eigen::Vector3d& d = ray.dir;
+  const double a = d.z() - ground_.slope_x * d.x() - ground_.slope_y * d.y();  // height change against the plane
+  const double b = ground_.max_relief_slope() * std::hypot(d.x(), d.y());     // fastest rise of the relief
+  const double z0 = o.z() - ground_.plane_height_at(o.x(), o.y());            // start height above the plane
+  const double lo = ground_.min_relief_m(), hi = ground_.max_relief_m();
+  // The part of the ray inside the band [lo, hi] above the plane.
+  double t0 = 0.0, t1 = max_t;
+  if (std::abs(a) < 1e-12) {
+    if (z0 > hi || z0 < lo) return false;
+  } else {
+    const double ta = (hi - z0) / a, tb = (lo - z0) / a;
+    t0 = std::max(t0, std::min(ta, tb));
+    t1 = std::min(t1, std::max(ta, tb));
+  }
+  if (t0 >= t1) return false;
+  auto gap = [&](double t) {
+    return o.z() + t * d.z() - ground_.height_at(o.x() + t * d.x(), o.y() + t * d.y());
+  };
+  double t = t0;
+  double g = gap(t);
+  if (g <= 0.0) {
+    if (t > 0.0) {
+      t_hit = t;
+      return true;
+    }
+    return false;  // starts below the ground
+  }
+  const double rate = b - a;  // the gap shrinks at most this fast per metre along the ray
+  if (rate <= 0.0) return false;
+  for (int i = 0; i < kMaxSteps && t < t1; ++i) {
+    if (g < kHitM) {
+      t_hit = t;
+      return true;
+    }
+    const double t_next = std::min(t1, t + std::max(g / rate, kMinStepM));
+    const double g_next = gap(t_next);
+    if (g_next <= 0.0) {
+      double lo_t = t, hi_t = t_next;
+      for (int k = 0; k < 30 && hi_t - lo_t > 1e-4; ++k) {
+        const double mid = 0.5 * (lo_t + hi_t);
+        (gap(mid) > 0.0 ? lo_t : hi_t) = mid;
+      }
+      t_hit = hi_t;
+      return true;
+    }
+    t = t_next;
+    g = g_next;
+  }
+  return false;
+}
+
 bool LidarSim::cast(const Ray& ray, Hit& hit) const {
   const Eigen::Vector3d& o = ray.origin;
   const Eigen::Vector3d& d = ray.dir;
   double best = params_.max_range_m + 5.0 * params_.range_noise_sigma_m;
   bool found = false;
 
-  // Ground plane.
-  const double denom = d.z() - ground_.slope_x * d.x() - ground_.slope_y * d.y();
-  if (denom < -1e-12) {
-    const double t = (ground_.height_at(o.x(), o.y()) - o.z()) / denom;
-    if (t > 0.0 && t < best) {
+  // The ground.
+  if (ground_.planar()) {
+    const double denom = d.z() - ground_.slope_x * d.x() - ground_.slope_y * d.y();
+    if (denom < -1e-12) {
+      const double t = (ground_.plane_height_at(o.x(), o.y()) - o.z()) / denom;
+      if (t > 0.0 && t < best) {
+        best = t;
+        found = true;
+        hit.normal = ground_.normal_at(o.x() + t * d.x(), o.y() + t * d.y());
+        hit.reflectivity = ground_.reflectivity;
+        hit.object = -1;
+      }
+    }
+  } else {
+    double t = 0.0;
+    if (cast_relief(ray, best, t)) {
       best = t;
       found = true;
-      hit.normal = ground_.normal();
+      hit.normal = ground_.normal_at(o.x() + t * d.x(), o.y() + t * d.y());
       hit.reflectivity = ground_.reflectivity;
       hit.object = -1;
     }
@@ -422,32 +521,9 @@ bool LidarSim::cast(const Ray& ray, Hit& hit) const {
       const double hi[3] = {w, w, c.z_base_m + c.shape.plate_height_m};
       const double org[3] = {qx, qy, o.z()};
       const double dir[3] = {d.x(), d.y(), d.z()};
-      double t_enter = 0.0;
-      double t_exit = best;
+      double t_enter = 0.0, enter_sign = 0.0;
       int enter_axis = -1;
-      double enter_sign = 0.0;
-      bool miss = false;
-      for (int a = 0; a < 3 && !miss; ++a) {
-        if (std::abs(dir[a]) < 1e-12) {
-          if (org[a] < lo[a] || org[a] > hi[a]) miss = true;
-          continue;
-        }
-        double t0 = (lo[a] - org[a]) / dir[a];
-        double t1 = (hi[a] - org[a]) / dir[a];
-        double sign = -1.0;  // entering through the low face: normal points to -axis
-        if (t0 > t1) {
-          std::swap(t0, t1);
-          sign = 1.0;
-        }
-        if (t0 > t_enter) {
-          t_enter = t0;
-          enter_axis = a;
-          enter_sign = sign;
-        }
-        t_exit = std::min(t_exit, t1);
-        if (t_enter > t_exit) miss = true;
-      }
-      if (!miss && enter_axis >= 0 && t_enter > 1e-6 && t_enter < best) {
+      if (enter_box(org, dir, lo, hi, best, t_enter, enter_axis, enter_sign)) {
         best = t_enter;
         found = true;
         hit.normal = Eigen::Vector3d::Zero();
@@ -455,6 +531,24 @@ bool LidarSim::cast(const Ray& ray, Hit& hit) const {
         hit.reflectivity = c.shape.reflectivity;
         hit.object = ci;
       }
+    }
+  }
+  for (std::size_t bi = 0; bi < boxes_.size(); ++bi) {
+    const BoxShape& b = boxes_[bi];
+    const double z0 = box_z_base_m_[bi];
+    const double lo[3] = {b.x_m - b.half_width_m, b.y_m - b.half_width_m, z0 - 0.05};  // sunk a little: no gap
+    const double hi[3] = {b.x_m + b.half_width_m, b.y_m + b.half_width_m, z0 + b.height_m};
+    const double org[3] = {o.x(), o.y(), o.z()};
+    const double dir[3] = {d.x(), d.y(), d.z()};
+    double t_enter = 0.0, enter_sign = 0.0;
+    int enter_axis = -1;
+    if (enter_box(org, dir, lo, hi, best, t_enter, enter_axis, enter_sign)) {
+      best = t_enter;
+      found = true;
+      hit.normal = Eigen::Vector3d::Zero();
+      hit.normal[enter_axis] = enter_sign;
+      hit.reflectivity = b.reflectivity;
+      hit.object = static_cast<std::int64_t>(cones_.size() + bi);
     }
   }
   if (found) hit.range_m = best;

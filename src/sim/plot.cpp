@@ -137,6 +137,12 @@ PlotImage render_lap_plot(const Track& track, const LapSummary& summary, const P
     cv::circle(img, p, r, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
     if (hit[i]) cv::circle(img, p, r + 4, kRed, 2, cv::LINE_AA);
   }
+  for (const auto& b : options.obstacles) {
+    const cv::Point a = px(b.x_m - b.half_width_m, b.y_m + b.half_width_m);
+    const cv::Point c = px(b.x_m + b.half_width_m, b.y_m - b.half_width_m);
+    cv::rectangle(img, a, c, cv::Scalar(90, 90, 90), cv::FILLED);
+    cv::rectangle(img, a, c, options.obstacle_hit ? kRed : cv::Scalar(20, 20, 20), options.obstacle_hit ? 2 : 1);
+  }
   // Start: an arrow along the start yaw.
   {
     const cv::Point a = px(track.start.x_m, track.start.y_m);

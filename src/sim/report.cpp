@@ -45,6 +45,7 @@ void fill_from_summary(RunReport& r, const Track& track, const LapSummary& s) {
   r.lap_times_s = s.lap_times_s;
   r.avg_speed_mps = s.avg_speed_mps;
   r.cone_hits = s.cone_hits;
+  r.obstacle_hits = s.obstacle_hits;
   r.off_track = s.off_track;
   r.off_track_at_m = s.off_track_at_m;
   r.stopped = s.stopped;
@@ -123,6 +124,7 @@ std::string to_json(const RunReport& r) {
   field("limit_fractions", fractions + "]");
   field("avg_speed_mps", number(r.avg_speed_mps));
   field("cone_hits", std::to_string(r.cone_hits));
+  field("obstacle_hits", std::to_string(r.obstacle_hits));
   field("off_track", boolean(r.off_track));
   field("off_track_at_m", r.off_track ? number(r.off_track_at_m) : std::string("null"));
   field("stopped", boolean(r.stopped));
@@ -154,7 +156,7 @@ void write_report_json(const RunReport& report, const std::string& path) {
 
 RunExit run_exit(const RunReport& r) {
   if (r.off_track) return RunExit::off_track;
-  if (r.cone_hits > 0) return RunExit::cone_hits;
+  if (r.cone_hits > 0 || r.obstacle_hits > 0) return RunExit::cone_hits;
   if (r.result == "completed" || r.result == "reached the end of the open track") return RunExit::ok;
   if (r.result == "stopped") return RunExit::stopped;
   if (r.result == "sim time limit" || r.result == "wall-clock limit") return RunExit::limit;

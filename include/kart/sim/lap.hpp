@@ -41,6 +41,7 @@ struct LapSummary {
   double avg_speed_mps = 0.0;        ///< distance / elapsed
   int cone_hits = 0;                 ///< distinct cones touched
   std::vector<std::size_t> hit_cones;  ///< their indices in Track::cones
+  int obstacle_hits = 0;             ///< distinct obstacles (set_obstacles) touched
   bool off_track = false;
   double max_off_track_m = 0.0;      ///< deepest excursion past a boundary (0 when always inside)
   double off_track_at_m = -1.0;      ///< driven distance when the kart first left the track (-1: never)
@@ -62,6 +63,12 @@ class LapEvaluator {
   /// non-finite values are counted and dropped.
   void add(double t_s, const Pose2& T_map_base, double speed_mps, double steering_rad);
 
+  /// Stationary obstacles on the track (square footprints aligned with the map), checked like cones.
+  struct Obstacle {
+    double x_m = 0.0, y_m = 0.0, half_width_m = 0.25;
+  };
+  void set_obstacles(std::vector<Obstacle> obstacles);
+
   const LapSummary& summary() const { return summary_; }
   /// m. Gap between the kart's outline at the last sample and the nearest cone's footprint (body or plate);
   /// 0 when touching, infinity without cones or samples.
@@ -76,12 +83,16 @@ class LapEvaluator {
   void check_cones(const Pose2& T_map_base);
   /// Whether the kart's outline at T_map_base touches the footprint of the cone at (x, y).
   bool touches(const Pose2& T_map_base, double cone_x_m, double cone_y_m) const;
+  /// Whether the outline touches a square of half side h aligned with the map, centred at (x, y).
+  bool touches_square(const Pose2& T_map_base, double x_m, double y_m, double h) const;
 
   const Track& track_;
   VehicleParams vehicle_;
   LapEvalParams params_;
   LapSummary summary_;
   std::vector<char> cone_hit_;
+  std::vector<Obstacle> obstacles_;
+  std::vector<char> obstacle_hit_;
   // Spatial hash of cones: cells of bucket_m.
   double bucket_m_ = 2.0;
   double min_x_m_ = 0.0, min_y_m_ = 0.0;

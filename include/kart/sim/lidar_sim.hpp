@@ -1,5 +1,5 @@
 #pragma once
-// The simulated VLP-16: ray-casts the 16 lasers at their true firing times against a ground plane and cones and
+// The simulated VLP-16: ray-casts the 16 lasers at their true firing times against the ground (kart/sim/ground.hpp) and cones and
 // encodes real 1206-byte data packets with the shared encoder (kart/lidar/vlp16_packet.hpp).
 //
 // Geometry (the convention the VLP-16 decoders use): laser `l` (firing order) starts at (0, 0, vertical_offset_m(l))
@@ -31,6 +31,7 @@
 
 #include "kart/common/config.hpp"
 #include "kart/common/types.hpp"
+#include "kart/sim/ground.hpp"
 #include "kart/lidar/vlp16_packet.hpp"
 
 namespace kart::sim {
@@ -56,21 +57,14 @@ struct ConeShape {
   static ConeShape kart_tall(double x_m, double y_m);
 };
 
-/// The ground: the plane z = height_m + slope_x * x + slope_y * y in the map frame (slopes are grades, dz/dx).
-struct GroundPlane {
-  double height_m = 0.0;
-  double slope_x = 0.0;
-  double slope_y = 0.0;
-  std::uint8_t reflectivity = 20;  ///< asphalt: low
-
-  double height_at(double x_m, double y_m) const { return height_m + slope_x * x_m + slope_y * y_m; }
-  /// Unit upward normal.
-  Eigen::Vector3d normal() const { return Eigen::Vector3d(-slope_x, -slope_y, 1.0).normalized(); }
+/// A box standing on the ground (a stationary obstacle on the track), aligned with the map's axes.
+struct BoxShape {
+  double x_m = 0.0;              ///< map x of the base centre
+  double y_m = 0.0;
+  double half_width_m = 0.25;    ///< half its side (a square footprint)
+  double height_m = 0.5;
+  std::uint8_t reflectivity = 40;
 };
-
-/// T_map_base of a kart standing at `pose_map` on `ground`: the base lies on the plane, tilted with it, its
-/// x axis along the pose's yaw projected onto the plane.
-Eigen::Isometry3d base_pose_on_ground(const Pose2& pose_map, const GroundPlane& ground);
 
 struct LidarSimParams {
   double rpm = 600.0;                   ///< head speed, rev/min: 600 = 10 Hz as on the kart
@@ -118,7 +112,11 @@ class LidarSim {
   /// Validates the parameters (throws config::ConfigError).
   LidarSim(const LidarSimParams& params, const Eigen::Isometry3d& T_base_lidar);
 
-  void set_ground(const GroundPlane& ground);
+  /// The ground the rays hit and the cones stand on (validated: throws config::ConfigError).
+  void set_ground(const GroundSurface& ground);
+  /// Replaces the boxes (setup: allocates); every box is tested on every ray (a few at most). Rejects non-positive
+  /// sizes with ConfigError.
+  void set_boxes(std::span<const BoxShape> boxes);
   /// Replaces the cones (setup: allocates). Cones with non-positive size are rejected with ConfigError.
   void set_cones(std::span<const ConeShape> cones);
 
@@ -168,14 +166,18 @@ class LidarSim {
   void build_buckets(std::size_t ref_pose, std::size_t pose_count);
   void gather_candidates(const Eigen::Matrix3d& R_map_lidar, double az0_rad, double az1_rad);
   bool cast(const Ray& ray, Hit& hit) const;
+  /// The first crossing of the ray with a ground that is not a plane, at a distance below max_t.
+  bool cast_relief(const Ray& ray, double max_t, double& t) const;
   lidar::vlp16::Return measure(const Hit& hit, bool hit_any);
   /// Whether the head azimuth (rad, clockwise from +x) lies in the blocked sector.
   bool blocked(double az_rad) const;
 
   LidarSimParams params_;
   Eigen::Isometry3d T_base_lidar_;
-  GroundPlane ground_;
+  GroundSurface ground_;
   std::vector<PreparedCone> cones_;
+  std::vector<BoxShape> boxes_;
+  std::vector<double> box_z_base_m_;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   std::uniform_real_distribution<double> uniform_{0.0, 1.0};

@@ -16,6 +16,11 @@ struct PlotOptions {
   std::string title;            ///< first title line; lap times are added to it
   double limit_lap_s = 0.0;         ///< the centreline limit from standstill (0: not shown) ...
   double limit_flying_lap_s = 0.0;  ///< ... and flying; each lap is shown as its fraction of the limit
+  struct Box {
+    double x_m = 0.0, y_m = 0.0, half_width_m = 0.25;
+  };
+  std::vector<Box> obstacles;   ///< stationary obstacles, drawn as grey squares (red outline: touched)
+  bool obstacle_hit = false;
 };
 
 /// An 8-bit BGR image, row-major.

@@ -34,6 +34,7 @@ struct RunReport {
   std::vector<double> lap_times_s;
   double avg_speed_mps = 0.0;
   int cone_hits = 0;
+  int obstacle_hits = 0;  ///< stationary obstacles (sim.yaml obstacle:) touched
   bool off_track = false;
   double off_track_at_m = -1.0;  ///< driven distance when it first left the track; -1 (null in JSON): never
   bool stopped = false;
@@ -70,7 +71,7 @@ enum class RunExit : int {
   stopped = 3,       ///< the kart came to a standstill before finishing (a dead end, a stop it could not resume from)
   limit = 4,         ///< the simulated-time or wall-clock limit ended the run before it finished
   off_track = 5,     ///< the kart left the track at some point (whatever else happened)
-  cone_hits = 6,     ///< the kart touched at least one cone, never off track (whatever else happened)
+  cone_hits = 6,     ///< the kart touched at least one cone or obstacle, never off track (whatever else happened)
 };
 /// The exit code of a run: off track, then cone hits, then the result (completed, stopped, limit, other).
 RunExit run_exit(const RunReport& report);

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <memory>
 
 #include "command.hpp"
@@ -62,6 +63,13 @@ struct SimConfig {
   sim::TrackGeneratorParams generator = sim::track_family_defaults(sim::TrackFamily::kart);
   sim::TrackGeneratorParams generator_fs = sim::track_family_defaults(sim::TrackFamily::formula_student);
   sim::TrackLoadOptions track;
+  double hill_at_m = std::numeric_limits<double>::quiet_NaN();  // the hill's arc length along the track, if given
+  struct Obstacle {
+    double at_m = 0.0;      // arc length along the centreline from the start
+    double offset_m = 0.0;  // from the centreline, + = left
+    double size_m = 0.0;    // side of the cube's footprint; 0: none
+    double height_m = 0.5;
+  } obstacle;
 };
 
 SimConfig load_sim_config(const std::string& path, const std::vector<std::string>& sets) {
@@ -91,13 +99,20 @@ SimConfig load_sim_config(const std::string& path, const std::vector<std::string
   }
   if (r.has("ground")) {
     auto g = r.child("ground");
-    g.get("height_m", s.ground.height_m);
-    double slope_x_deg = 0.0, slope_y_deg = 0.0;
-    g.get("slope_x_deg", slope_x_deg);
-    g.get("slope_y_deg", slope_y_deg);
-    s.ground.slope_x = std::tan(slope_x_deg * M_PI / 180.0);
-    s.ground.slope_y = std::tan(slope_y_deg * M_PI / 180.0);
-    g.finish();
+    s.ground = sim::load_ground(g, c.hill_at_m);
+  }
+  if (r.has("obstacle")) {
+    auto b = r.child("obstacle");
+    b.get("at_m", c.obstacle.at_m);
+    b.get("offset_m", c.obstacle.offset_m);
+    b.get("size_m", c.obstacle.size_m);
+    b.get("height_m", c.obstacle.height_m);
+    if (!(c.obstacle.size_m >= 0.0 && c.obstacle.size_m <= 5.0)) b.fail("size_m", "must be in [0, 5] m (0: no obstacle)");
+    if (!(c.obstacle.height_m > 0.0 && c.obstacle.height_m < 3.0)) b.fail("height_m", "must be in (0, 3) m");
+    if (!(c.obstacle.at_m >= 0.0)) b.fail("at_m", "must be a distance >= 0 along the track");
+    if (!std::isfinite(c.obstacle.offset_m) || std::abs(c.obstacle.offset_m) > 20.0)
+      b.fail("offset_m", "must be within +-20 m of the centreline");
+    b.finish();
   }
   if (r.has("lap")) {
     auto l = r.child("lap");
@@ -188,6 +203,39 @@ class UdpSender {
   std::uint64_t sent_ = 0, errors_ = 0;
 };
 
+// The hill and the obstacle given by their distance along the track: placed on its centreline.
+void place_on_track(const sim::Track& track, SimConfig& cfg) {
+  auto& s = cfg.session;
+  if (std::isfinite(cfg.hill_at_m)) {
+    const Pose2 p = track.pose_at(cfg.hill_at_m);
+    s.ground.hill_x_m = p.x_m;
+    s.ground.hill_y_m = p.y_m;
+  }
+  if (s.ground.hill_height_m != 0.0)
+    KART_LOG_INFO(kLog, "ground: a %s %.2f m %s, %.0f m across, centred at (%.1f, %.1f)",
+                  s.ground.hill_height_m > 0 ? "crest" : "dip", std::abs(s.ground.hill_height_m),
+                  s.ground.hill_height_m > 0 ? "high" : "deep", s.ground.hill_diameter_m, s.ground.hill_x_m,
+                  s.ground.hill_y_m);
+  const auto& ob = cfg.obstacle;
+  if (ob.size_m <= 0.0) return;
+  if (track.has_lap ? false : ob.at_m > track.length_m)
+    throw config::ConfigError("sim.obstacle.at_m: " + std::to_string(ob.at_m) + " m lies past the open track's end (" +
+                              std::to_string(track.length_m) + " m)");
+  const Pose2 p = track.pose_at(ob.at_m);
+  sim::BoxShape box;
+  box.x_m = p.x_m - std::sin(p.yaw_rad) * ob.offset_m;
+  box.y_m = p.y_m + std::cos(p.yaw_rad) * ob.offset_m;
+  box.half_width_m = 0.5 * ob.size_m;
+  box.height_m = ob.height_m;
+  if (!track.inside(box.x_m, box.y_m, -box.half_width_m))
+    throw config::ConfigError("sim.obstacle: a box at " + std::to_string(ob.at_m) + " m, " +
+                              std::to_string(ob.offset_m) + " m off the centreline, does not lie inside the track");
+  s.obstacles.push_back(box);
+  KART_LOG_INFO(kLog, "obstacle: a %.2f m box, %.2f m high, at (%.2f, %.2f): %.0f m along the track, %.2f m %s",
+                ob.size_m, ob.height_m, box.x_m, box.y_m, ob.at_m, std::abs(ob.offset_m),
+                ob.offset_m >= 0 ? "left of the centreline" : "right of the centreline");
+}
+
 int run(const Options& o) {
   dds::Shutdown::install();
   const std::string dir = dds::profiles_dir() + "/kart/";
@@ -222,6 +270,7 @@ int run(const Options& o) {
                   track.name.c_str(), narrowest_m, vehicle.width_m);
     throw cli::UsageError(msg);
   }
+  place_on_track(track, cfg);
   KART_LOG_INFO(kLog, "track %s: %.1f m, %s, %zu cones, width %.2f..%.2f m; %s, %d lap(s), mode %s",
                 track.name.c_str(), track.length_m, track.has_lap ? "closed" : "open (no lap)", track.cones.size(),
                 track.min_width_m(), track.max_width_m(), o.lockstep ? "lockstep" : "real time", o.laps, o.mode.c_str());
@@ -278,14 +327,18 @@ int run(const Options& o) {
     po.title = track.name + " - " + o.mode + " mode, " + (o.lockstep ? "lockstep" : "real time");
     po.limit_lap_s = report.centreline_limit_lap_s;
     po.limit_flying_lap_s = report.centreline_limit_flying_lap_s;
+    for (const auto& b : cfg.session.obstacles) po.obstacles.push_back({b.x_m, b.y_m, b.half_width_m});
+    po.obstacle_hit = report.obstacle_hits > 0;
     sim::write_lap_plot(track, session.summary(), o.plot, po);
   }
   std::printf("result: %s\n", report.result.c_str());
   std::printf("laps: %d of %d", report.laps_completed, o.laps);
   for (double t : report.lap_times_s) std::printf(" %.2fs", t);
-  std::printf("\navg speed %.2f m/s, distance %.1f m, cone hits %d, off track %s, cross-track rms %.2f m (max %.2f m)\n",
+  std::printf("\navg speed %.2f m/s, distance %.1f m, cone hits %d, off track %s, cross-track rms %.2f m (max %.2f m)",
               report.avg_speed_mps, report.distance_m, report.cone_hits, report.off_track ? "yes" : "no",
               report.cross_track_rms_m, report.cross_track_max_m);
+  if (!cfg.session.obstacles.empty()) std::printf(", obstacle hits %d", report.obstacle_hits);
+  std::printf("\n");
   std::printf("track %.1f m, %.1f-%.1f m wide, cones %.1f m apart; centreline limit %.2f s from standstill, %.2f s "
               "flying",
               report.track_length_m, report.track_width_min_m, report.track_width_max_m, report.cone_spacing_m,

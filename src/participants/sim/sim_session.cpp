@@ -61,6 +61,10 @@ Session::Session(const SessionParams& params, const VehicleParams& vehicle, cons
   lidar_.set_ground(p_.ground);
   const auto shapes = cone_shapes(track_, p_.use_tall_cones);
   lidar_.set_cones(shapes);
+  lidar_.set_boxes(p_.obstacles);
+  std::vector<sim::LapEvaluator::Obstacle> footprints;
+  for (const auto& b : p_.obstacles) footprints.push_back({b.x_m, b.y_m, b.half_width_m});
+  eval_.set_obstacles(std::move(footprints));
   model_.reset(track_.start, 0.0, 0.0);
   if (!p_.trace_path.empty()) {
     trace_.reset(std::fopen(p_.trace_path.c_str(), "w"));
@@ -225,7 +229,7 @@ sim::RunReport Session::run(const std::function<bool()>& stop,
   // The body's attitude is the one at the end of the interval being generated (at most one revolution, 0.1 s,
   // against the body's own lag of about 0.15 s).
   auto pose_fn = [this](double t) {
-    Eigen::Isometry3d T_map_base = sim::base_pose_on_ground(model_.pose_at(t), p_.ground);
+    Eigen::Isometry3d T_map_base = sim::base_pose_on_ground(model_.pose_at(t), p_.ground, {vehicle_.wheelbase_m, vehicle_.track_m});
     if (!p_.world.body.none()) T_map_base.linear() = T_map_base.linear() * body_.rotation();
     return T_map_base;
   };

@@ -45,7 +45,8 @@ struct SessionParams {
   bool use_tall_cones = true;            ///< kart cones (0.7 m) instead of Formula Student cones (0.325 m)
   sim::LidarSimParams lidar;
   sim::KartModelParams model;
-  sim::GroundPlane ground;
+  sim::GroundSurface ground;
+  std::vector<sim::BoxShape> obstacles;  ///< stationary boxes on the track (the LiDAR sees them, touching counts)
   sim::LapEvalParams lap;
   sim::WorldParams world;  ///< where the world differs from the stack's configuration (mount, body, feedback)
 };

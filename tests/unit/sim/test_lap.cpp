@@ -300,3 +300,25 @@ TEST(LapEvaluatorTest, FinalClearanceIsTheGapToTheNearestConesFootprint) {
   EXPECT_LE(eval.final_cone_clearance_m(), 0.5 + 1e-9);
   EXPECT_EQ(eval.clearance_m({cone.x_m - front, cone.y_m, 0.0}, cone.x_m, cone.y_m), 0.0);
 }
+
+TEST(LapEvaluatorTest, AnObstacleOnTheTrackCountsWhenTheOutlineTouchesItAndOnlyThen) {
+  const Track t = builtin_track();
+  const kart::VehicleParams v;
+  const kart::Pose2 at = t.pose_at(60.0);
+  // A 0.5 m box 1.2 m left of the centreline: the kart's outline (1.2 m wide) passes 0.35 m from it on the
+  // centreline, and overlaps it by 0.15 m 0.5 m further left.
+  const double off = 1.2;
+  const LapEvaluator::Obstacle box{at.x_m - std::sin(at.yaw_rad) * off, at.y_m + std::cos(at.yaw_rad) * off, 0.25};
+  for (double lateral : {0.0, 0.5}) {
+    LapEvaluator eval(t, v);
+    eval.set_obstacles({box});
+    double time = 0.0;
+    for (double s = 40.0; s <= 80.0; s += 0.05, time += 0.01) eval.add(time, base_on_centreline(t, v, s, lateral), 5.0, 0.0);
+    EXPECT_EQ(eval.summary().obstacle_hits, lateral > 0.0 ? 1 : 0) << "lateral " << lateral;
+    EXPECT_EQ(eval.summary().cone_hits, 0);
+    RunReport r;
+    fill_from_summary(r, t, eval.summary());
+    EXPECT_EQ(r.obstacle_hits, eval.summary().obstacle_hits);
+    if (lateral > 0.0) EXPECT_EQ(run_exit(r), RunExit::cone_hits);
+  }
+}

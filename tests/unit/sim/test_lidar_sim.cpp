@@ -271,7 +271,7 @@ TEST(LidarSimTest, SlopedGroundPointsLieOnThePlane) {
   LidarSimParams params = quiet_params();
   params.range_noise_sigma_m = 0.01;
   LidarSim sim(params, default_T_base_lidar());
-  GroundPlane ground;
+  GroundSurface ground;
   ground.height_m = 0.3;
   ground.slope_x = 0.06;   // 6 % uphill ahead
   ground.slope_y = -0.02;
@@ -289,6 +289,82 @@ TEST(LidarSimTest, SlopedGroundPointsLieOnThePlane) {
     // Range noise of 1 cm moves a point along its ray: at most 5 sigma vertically plus the 2 mm unit.
     EXPECT_NEAR(p.z(), ground.height_at(p.x(), p.y()), 0.052);
   }
+}
+
+TEST(LidarSimTest, GroundPointsLieOnACrestAndOnBumps) {
+  LidarSimParams params = quiet_params();
+  LidarSim sim(params, default_T_base_lidar());
+  GroundSurface ground;
+  ground.slope_x = 0.04;
+  ground.hill_height_m = 1.0;    // a crest 1 m high, 30 m across, its top 12 m ahead
+  ground.hill_diameter_m = 30.0;
+  ground.hill_x_m = 12.0;
+  ground.bump_height_m = 0.03;
+  ground.bump_wavelength_m = 2.0;
+  sim.set_ground(ground);
+  const ConeShape cone = ConeShape::kart_tall(12.0, 2.0);  // a cone on the crest's top
+  sim.set_cones(std::span<const ConeShape>(&cone, 1));
+  const Eigen::Isometry3d T_map_base = base_pose_on_ground(Pose2{0.0, 0.0, 0.0}, ground);
+  std::vector<GeneratedPacket> packets;
+  sim.generate(0.0, 0.1, [&](double) { return T_map_base; }, packets);
+  const Decoded d = decode_all(packets);
+  ASSERT_GT(d.points.size(), 10000u);
+  const Eigen::Isometry3d T_map_lidar = T_map_base * default_T_base_lidar();
+  std::size_t on_ground = 0, on_cone = 0, checked = 0;
+  for (std::size_t i = 0; i < d.points.size(); ++i) {
+    const auto& sp = d.points[i];
+    const Eigen::Vector3d p = T_map_lidar * Eigen::Vector3d(sp.p.x_m, sp.p.y_m, sp.p.z_m);
+    const double above = p.z() - ground.height_at(p.x(), p.y());
+    if (std::hypot(p.x() - 12.0, p.y() - 2.0) < 0.4) {
+      ++on_cone;  // the cone stands on the crest: its points lie between its base and its top
+      EXPECT_GT(above, -0.01);
+      EXPECT_LT(above, 0.71);
+      continue;
+    }
+    // Every other return lies on the surface (the 2 mm distance unit along a grazing ray: a few mm vertically).
+    EXPECT_NEAR(above, 0.0, 0.01) << p.transpose();
+    ++on_ground;
+    if (i % 25 != 0) continue;
+    // The first surface along the ray: walked in 5 cm steps from the laser, the ray stays above the ground.
+    const Eigen::Vector3d origin = T_map_lidar * Eigen::Vector3d(0.0, 0.0, vlp::vertical_offset_m(sp.p.laser));
+    const Eigen::Vector3d dir = (p - origin).normalized();
+    const double len = (p - origin).norm();
+    for (double t = 0.05; t < len - 0.05; t += 0.05) {
+      const Eigen::Vector3d q = origin + t * dir;
+      ASSERT_GT(q.z() - ground.height_at(q.x(), q.y()), -0.002) << "passed through the ground at " << t << " m of "
+                                                              << len << " m";
+    }
+    ++checked;
+  }
+  EXPECT_GT(on_ground, 10000u);
+  EXPECT_GE(on_cone, 5u);  // two rings on a 0.3 m wide cone 12 m away
+  EXPECT_GT(checked, 400u);
+}
+
+TEST(LidarSimTest, ABoxOnTheGroundIsHitOnItsFacesAndTop) {
+  LidarSim sim(quiet_params(), default_T_base_lidar());
+  BoxShape box;
+  box.x_m = 4.0;
+  box.y_m = 0.0;
+  box.half_width_m = 0.25;
+  box.height_m = 0.5;
+  sim.set_boxes(std::span<const BoxShape>(&box, 1));
+  std::vector<GeneratedPacket> packets;
+  sim.generate(0.0, 0.1, standing_at(-0.6, 0.0), packets);  // the LiDAR 4 m behind the box's centre
+  const Decoded d = decode_all(packets);
+  std::size_t front = 0;
+  for (const auto& sp : d.points) {
+    const Eigen::Vector3d p(sp.p.x_m + 0.0, sp.p.y_m, sp.p.z_m + 0.75);  // lidar at (0, 0, 0.75) in map
+    if (p.z() < 0.02) continue;  // the ground
+    // Nothing else stands here: every other return is on the box.
+    EXPECT_NEAR(std::max(std::abs(p.x() - 4.0), std::abs(p.y())), 0.25, 0.01) << p.transpose();
+    EXPECT_LT(p.z(), 0.51);
+    front += std::abs(p.x() - 3.75) < 0.01;
+  }
+  EXPECT_GT(front, 20u);
+  BoxShape bad = box;
+  bad.half_width_m = 0.0;
+  EXPECT_THROW(sim.set_boxes(std::span<const BoxShape>(&bad, 1)), config::ConfigError);
 }
 
 TEST(LidarSimTest, TallConeWithPlateIsHitOnBodyAndPlate) {
