@@ -20,6 +20,9 @@ perception:
     fast_iterations: 24
     fast_candidate_band_m: 0.5
     fast_refine_passes: 2
+    find_mount_after_frames: 3     # ground not where T_base_lidar puts it this many frames: find it, take the mount
+    mount_tilt_report_deg: 2.0     # a plane tilted this much, the same way for mount_tilt_frames: a mount error
+    mount_tilt_frames: 50
   grid:                          # centred on the LiDAR; rows forward, columns to the right
     length_m: 40.1               # 401 rows: an odd count puts the LiDAR in the centre row, 20 m of look-ahead
     width_m: 20.1                # 201 columns

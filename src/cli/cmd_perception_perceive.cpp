@@ -12,9 +12,7 @@
 #include "kart/perception/costmap_image.hpp"
 #include "kart/perception/pipeline.hpp"
 #if KART_HAVE_LIDAR
-#include "kart/lidar/params.hpp"
-#include "kart/lidar/revolution.hpp"
-#include "kart/lidar/sources.hpp"
+#include "capture.hpp"
 #endif
 
 namespace {
@@ -39,39 +37,6 @@ std::string extension_of(const std::string& path) {
   return ext;
 }
 
-#if KART_HAVE_LIDAR
-// Complete revolutions of a capture, in order; calls on_cloud for each until it returns false.
-template <typename OnCloud>
-void for_each_revolution(const std::string& path, OnCloud&& on_cloud) {
-  kart::lidar::RevolutionBuilder builder{kart::lidar::LidarParams{}};
-  kart::PointCloud cloud;
-  bool go = true;
-  auto feed = [&](const kart::lidar::Datagram& d, std::int64_t host_ns) {
-    if (d.size_bytes != d.payload.size()) return;
-    if (builder.add_packet(d.payload, host_ns, cloud) && builder.last_info().complete) go = on_cloud(cloud);
-  };
-  try {
-    if (kart::lidar::is_pcap_file(path)) {
-      kart::lidar::PcapReader reader(path);
-      while (go) {
-        auto d = reader.next();
-        if (!d) break;
-        feed(*d, d->host_receive_ns);
-      }
-    } else {
-      kart::lidar::RawPayloadReader reader(path);
-      std::int64_t n = 0;
-      while (go) {
-        auto d = reader.next();
-        if (!d) break;
-        feed(*d, n++ * 1327104);
-      }
-    }
-  } catch (const kart::lidar::SourceError& e) {
-    throw UsageError(e.what());
-  }
-}
-#endif
 
 int run(const PerceiveOptions& o) {
   kp::PerceptionParams params;
@@ -100,7 +65,7 @@ int run(const PerceiveOptions& o) {
       // are those the running pipeline would have.
       const int want = o.revolution < 0 ? 0 : o.revolution;
       int index = 0;
-      for_each_revolution(o.input, [&](const kart::PointCloud& cloud) {
+      kart::cli::for_each_revolution(o.input, kart::lidar::LidarParams{}, [&](const kart::PointCloud& cloud) {
         pipe.process(cloud, grid, stats);
         ++clouds;
         points = cloud.points.size();

@@ -7,7 +7,8 @@ add_library(kart_perception STATIC
   ground_pcl.cpp
   cost_blur.cpp
   cloud_io.cpp
-  costmap_image.cpp)
+  costmap_image.cpp
+  mount.cpp)
 target_link_libraries(kart_perception
   PUBLIC kart_common
   PRIVATE pcl_common pcl_sample_consensus pcl_segmentation pcl_io opencv_core opencv_imgproc opencv_imgcodecs

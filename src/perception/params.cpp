@@ -38,6 +38,12 @@ void PerceptionParams::validate() const {
                "ground.fast_candidate_band_m", "must exceed distance_threshold_m and be at most 3 m");
   require_that(ground.fast_refine_passes >= 0 && ground.fast_refine_passes <= 10, w, "ground.fast_refine_passes",
                "must be in [0, 10]");
+  require_that(ground.find_mount_after_frames >= 0 && ground.find_mount_after_frames <= 1000, w,
+               "ground.find_mount_after_frames", "must be in [0, 1000] (0: never)");
+  require_that(ground.mount_tilt_report_rad > 0.0 && ground.mount_tilt_report_rad < 0.5, w,
+               "ground.mount_tilt_report_deg", "must be in (0, 28) deg");
+  require_that(ground.mount_tilt_frames >= 1 && ground.mount_tilt_frames <= 100000, w, "ground.mount_tilt_frames",
+               "must be in [1, 100000]");
   require_that(grid.resolution_m >= 0.01 && grid.resolution_m <= 2.0, w, "grid.resolution_m", "must be in [0.01, 2] m");
   require_that(grid.length_m >= 1.0 && grid.width_m >= 1.0, w, "grid.length_m/width_m", "must be at least 1 m");
   require_that(rows() >= 4 && cols() >= 4 && rows() <= 4000 && cols() <= 4000, w, "grid",
@@ -135,6 +141,9 @@ PerceptionParams load_perception(config::Reader& r) {
     c.get("fast_iterations", p.ground.fast_iterations);
     c.get("fast_candidate_band_m", p.ground.fast_candidate_band_m);
     c.get("fast_refine_passes", p.ground.fast_refine_passes);
+    c.get("find_mount_after_frames", p.ground.find_mount_after_frames);
+    c.get_deg_as_rad("mount_tilt_report_deg", p.ground.mount_tilt_report_rad);
+    c.get("mount_tilt_frames", p.ground.mount_tilt_frames);
     c.finish();
   }
   {
@@ -229,7 +238,10 @@ std::string describe(const PerceptionParams& p) {
     << ", max_height_error_m: " << p.ground.max_height_error_m
     << ", fast_sample_points: " << p.ground.fast_sample_points << ", fast_iterations: " << p.ground.fast_iterations
     << ", fast_candidate_band_m: " << p.ground.fast_candidate_band_m
-    << ", fast_refine_passes: " << p.ground.fast_refine_passes << "}\n"
+    << ", fast_refine_passes: " << p.ground.fast_refine_passes
+    << ", find_mount_after_frames: " << p.ground.find_mount_after_frames
+    << ", mount_tilt_report_deg: " << p.ground.mount_tilt_report_rad * kRadToDeg
+    << ", mount_tilt_frames: " << p.ground.mount_tilt_frames << "}\n"
     << "  grid: {length_m: " << p.grid.length_m << ", width_m: " << p.grid.width_m
     << ", resolution_m: " << p.grid.resolution_m << ", max_obstacle_height_m: " << p.grid.max_obstacle_height_m << "}\n"
     << "  blur: {sigma_m: " << p.blur.sigma_m << ", auto_tune: " << (p.blur.auto_tune ? "true" : "false")

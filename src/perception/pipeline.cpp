@@ -7,6 +7,7 @@
 
 #include "kart/common/clock.hpp"
 #include "kart/common/log.hpp"
+#include "kart/perception/mount.hpp"
 #include "stages.hpp"
 
 namespace kart::perception {
@@ -43,6 +44,15 @@ struct Pipeline::Impl {
 
   Eigen::Vector4f last_plane = Eigen::Vector4f(0.f, 0.f, 1.f, 0.f);
   int frames_since_plane = kPlaneFallbackFrames + 1;
+  // The mount (GroundParams::find_mount_after_frames): the configured one until the ground says otherwise.
+  Eigen::Isometry3d configured_mount;
+  bool mount_from_ground = false;
+  int frames_without_ground = 0;
+  std::vector<Eigen::Vector3f> search_points;
+  // A plane tilted against the configured base the same way, frame after frame: reported once.
+  int tilted_frames = 0;
+  Eigen::Vector3d tilt_normal_sum = Eigen::Vector3d::Zero();
+  bool tilt_reported = false;
   std::uint64_t bad_frames = 0;
 
   // Blind-zone memory (MemoryParams): obstacle positions in the base frame of the last processed cloud.
@@ -68,6 +78,7 @@ struct Pipeline::Impl {
         blur(p.blur, rows, cols, p.grid.resolution_m, rows / 2, cols / 2),
         occupancy(static_cast<std::size_t>(rows) * cols, 0) {
     non_ground.frame_id = "base";
+    configured_mount = T;
     // The memory never holds more than one position per cell of its zone; the zone for a LiDAR up to 0.5 m higher
     // than mounted (a plane fitted below the wheels) bounds it, so it does not allocate while running.
     const double r = blind_radius(T.translation().z() + 0.5) + p.grid.resolution_m;
@@ -77,6 +88,73 @@ struct Pipeline::Impl {
                            : static_cast<std::size_t>(3.2 * r * r / (p.grid.resolution_m * p.grid.resolution_m)) + 16;
     for (auto* v : {&remembered, &carried, &next}) v->reserve(cells);
     for (auto* v : {&remembered_age, &carried_age, &next_age}) v->reserve(cells);
+  }
+
+  Eigen::Isometry3d mount() const {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = R_base_lidar.cast<double>();
+    T.translation() = t_base_lidar.cast<double>();
+    return T;
+  }
+
+  // The ground far from where the mount in use puts it: searches the whole cloud for it and, when found, takes
+  // the mount from it. Logs what it found (once per change of mount).
+  bool find_mount(const PointCloud& cloud) {
+    search_points.clear();
+    for (const PointXYZIRT& q : cloud.points) search_points.emplace_back(q.x, q.y, q.z);
+    const Eigen::Isometry3d current = mount();
+    const MountEstimate est = estimate_mount(search_points, current);
+    if (!est.found) {
+      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "no ground near where T_base_lidar puts it, nor anywhere else: %s",
+                            est.reason.c_str());
+      return false;
+    }
+    const Eigen::Vector3d rpy = roll_pitch_yaw(configured_mount.linear());
+    KART_LOG_WARN(kLog,
+                  "the ground is not where T_base_lidar puts it: the LiDAR stands %.2f m above it (configured %.2f m), "
+                  "roll %.2f deg, pitch %.2f deg (configured %.2f, %.2f; %zu ground points, rms %.3f m). Using the "
+                  "mount the ground gives; to configure it (kart calibrate lidar measures it): %s",
+                  est.height_m, configured_mount.translation().z(), est.roll_rad * 57.29577951308232,
+                  est.pitch_rad * 57.29577951308232, rpy.x() * 57.29577951308232, rpy.y() * 57.29577951308232,
+                  est.inliers, est.rms_m, format_T_base_lidar(est.T_base_lidar).c_str());
+    R_base_lidar = est.T_base_lidar.linear().cast<float>();
+    t_base_lidar = est.T_base_lidar.translation().cast<float>();
+    mount_from_ground = true;
+    fast_ground.reset();
+    frames_since_plane = kPlaneFallbackFrames + 1;
+    last_plane = Eigen::Vector4f(0.f, 0.f, 1.f, 0.f);
+    tilted_frames = 0;
+    tilt_normal_sum.setZero();
+    return true;
+  }
+
+  // A plane found but tilted against the base the same way frame after frame: the mount's roll or pitch is off
+  // (a slope changes as the kart drives on). Reported once, with the mount it implies.
+  void watch_tilt(const Eigen::Vector4f& plane) {
+    if (tilt_reported) return;
+    const Eigen::Vector3d n = plane.head<3>().cast<double>().normalized();
+    const double thr = params.ground.mount_tilt_report_rad;
+    const bool tilted = std::acos(std::clamp(n.z(), -1.0, 1.0)) > thr;
+    const bool same_way = tilted_frames == 0 ||
+                          std::acos(std::clamp(n.dot(tilt_normal_sum.normalized()), -1.0, 1.0)) < 0.5 * thr;
+    if (!tilted || !same_way) {
+      tilted_frames = 0;
+      tilt_normal_sum.setZero();
+      return;
+    }
+    tilt_normal_sum += n;
+    if (++tilted_frames < params.ground.mount_tilt_frames) return;
+    tilt_reported = true;
+    const Eigen::Vector3d m = tilt_normal_sum.normalized();
+    const Eigen::Vector3d n_lidar = R_base_lidar.cast<double>().transpose() * m;
+    const double roll = std::atan2(n_lidar.y(), n_lidar.z());
+    const double pitch = std::atan2(-n_lidar.x(), std::hypot(n_lidar.y(), n_lidar.z()));
+    KART_LOG_WARN(kLog,
+                  "the ground has been tilted %.1f deg against the base for %d frames: the LiDAR's mount is likely "
+                  "off (the ground gives roll %.2f deg, pitch %.2f deg); the plane found is used. kart calibrate "
+                  "lidar measures the mount",
+                  std::acos(std::clamp(m.z(), -1.0, 1.0)) * 57.29577951308232, tilted_frames,
+                  roll * 57.29577951308232, pitch * 57.29577951308232);
   }
 
   // The zone under every beam for an obstacle of the configured height, from the LiDAR's height above the ground.
@@ -271,6 +349,8 @@ Pipeline::Pipeline(Pipeline&&) noexcept = default;
 Pipeline& Pipeline::operator=(Pipeline&&) noexcept = default;
 
 const PointCloud& Pipeline::non_ground_base() const { return impl_->non_ground; }
+Eigen::Isometry3d Pipeline::T_base_lidar() const { return impl_->mount(); }
+bool Pipeline::mount_from_ground() const { return impl_->mount_from_ground; }
 const std::vector<PointLabel>& Pipeline::labels() const { return impl_->labels; }
 const std::vector<std::uint8_t>& Pipeline::occupancy() const { return impl_->occupancy; }
 const std::vector<Eigen::Vector2f>& Pipeline::remembered() const { return impl_->remembered; }
@@ -388,6 +468,13 @@ bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, 
   const char* reason = "";
   bool degraded = false;
   if (fit.found && std::abs(fit.plane.w()) > p.ground.max_height_error_m) fit.found = false;
+  m.frames_without_ground = fit.found ? 0 : m.frames_without_ground + 1;
+  if (!fit.found && !paper && p.ground.find_mount_after_frames > 0 &&
+      m.frames_without_ground >= p.ground.find_mount_after_frames) {
+    m.frames_without_ground = 0;  // found or not, the next search waits as long again
+    if (m.find_mount(cloud_lidar)) return process(cloud_lidar, odometry, grid, stats);  // this frame, new mount
+  }
+  if (fit.found && !paper) m.watch_tilt(fit.plane);
   if (fit.found) {
     m.last_plane = fit.plane;
     m.frames_since_plane = 0;
@@ -423,6 +510,7 @@ bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, 
   stats.ground_points = n_ground;
   stats.obstacle_points = n_obstacle;
   stats.plane_found = fit.found;
+  stats.mount_from_ground = m.mount_from_ground;
   stats.plane_from_previous = fit.from_previous;
   stats.plane_base = plane.cast<double>();
   stats.lidar_height_m = plane.head<3>().cast<double>().dot(m.t_base_lidar.cast<double>()) + plane.w();

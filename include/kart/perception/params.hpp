@@ -56,6 +56,14 @@ struct GroundParams {
   double fast_candidate_band_m = 0.5;
   /// Least-squares refinements of the best hypothesis over all candidates (inliers re-selected each pass).
   int fast_refine_passes = 2;
+  /// Fast path: when the ground is not found near where T_base_lidar puts it for this many frames in a row, search
+  /// the whole cloud for it (kart/perception/mount.hpp: tilt up to 15 deg, height 0.15-4 m) and, when found, take
+  /// the mount from it (the configured x, y and yaw kept) and log the discrepancy once. 0: never.
+  int find_mount_after_frames = 3;
+  /// A plane found within the axis tolerance but tilted more than this against the configured base, in the same
+  /// way for mount_tilt_frames frames in a row, is reported once as a mounting error (a slope does not stay), rad.
+  double mount_tilt_report_rad = 0.03490658503988659;
+  int mount_tilt_frames = 50;
 };
 
 struct GridParams {

@@ -58,6 +58,8 @@ struct FrameStats {
   std::size_t memory_matches = 0;
   double memory_shift_m = 0.0;
   double memory_turn_rad = 0.0;
+  /// The mount in use is the one the ground gave (find_mount_after_frames), not the configured T_base_lidar.
+  bool mount_from_ground = false;
   GridQuality quality = GridQuality::empty;
   const char* reason = "";
 };
@@ -102,6 +104,10 @@ class Pipeline {
   const std::vector<Eigen::Vector2f>& remembered() const;
   /// Forgets the previous plane, the blur estimates and the memory (e.g. after a gap in the data).
   void reset();
+  /// The mount in use: the configured T_base_lidar, or the one the ground gave when it was not where that says.
+  Eigen::Isometry3d T_base_lidar() const;
+  /// Whether the mount in use came from the ground (GroundParams::find_mount_after_frames).
+  bool mount_from_ground() const;
 
   const PerceptionParams& params() const;
   /// Frames whose grid was degraded or empty since construction.

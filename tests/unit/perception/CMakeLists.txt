@@ -11,3 +11,8 @@ if(TARGET kart_lidar)
   kart_add_gtest(NAME test_perception_real_capture SOURCES test_real_capture.cpp
     LIBS kart_perception kart_lidar LABELS unit)
 endif()
+
+# The mount from the ground, on the simulator's revolutions (decoded by the lidar module).
+if(TARGET kart_lidar AND TARGET kart_sim)
+  kart_add_gtest(NAME test_perception_mount SOURCES test_mount.cpp LIBS kart_perception kart_sim kart_lidar LABELS unit)
+endif()
