@@ -23,6 +23,7 @@ namespace kp = kart::perception;
 struct PerceiveOptions {
   std::string input;
   std::string png;
+  std::string obstacles;
   std::string config;
   std::string vehicle;
   std::string mode;
@@ -81,6 +82,17 @@ int run(const PerceiveOptions& o) {
   } catch (const kp::CloudFileError& e) {
     throw UsageError(e.what());
   }
+  if (!o.obstacles.empty()) {
+    // The points perception called obstacles, in base, with their height above the ground it found.
+    std::FILE* f = std::fopen(o.obstacles.c_str(), "w");
+    if (!f) throw UsageError(o.obstacles + ": cannot write");
+    std::fprintf(f, "x_m,y_m,z_m,intensity,ring\n");
+    for (const auto& q : pipe.non_ground_base().points)
+      std::fprintf(f, "%.3f,%.3f,%.3f,%.0f,%u\n", q.x, q.y, q.z, static_cast<double>(q.intensity),
+                   static_cast<unsigned>(q.ring));
+    const bool ok = std::fclose(f) == 0;
+    if (!ok) throw UsageError(o.obstacles + ": write failed");
+  }
   try {
     kp::write_costmap_image(grid, o.png, kp::ImageOptions{o.scale, o.mark_lidar});
   } catch (const std::runtime_error& e) {
@@ -109,6 +121,7 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       sub.add_option("input", o->input, "cloud: .pcd or `kart decode` .csv (lidar frame), or .pcap / raw VLP-16 payloads")
           ->required();
       sub.add_option("--costmap-png", o->png, "output image (forward up, white = high cost)")->required();
+      sub.add_option("--obstacles", o->obstacles, "also write the obstacle points (base frame) as CSV");
       sub.add_option("--config", o->config, "perception parameters (a file with a `perception:` map); default: built in");
       sub.add_option("--vehicle", o->vehicle, "vehicle parameters for T_base_lidar (a `vehicle:` map); default: built in");
       sub.add_option("--mode", o->mode, "paper or fast (overrides the config)");

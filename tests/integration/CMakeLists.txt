@@ -5,3 +5,6 @@ kart_add_gtest(NAME test_dds_exchange SOURCES test_dds_exchange.cpp LIBS kart_te
 set_tests_properties(test_dds_exchange PROPERTIES RESOURCE_LOCK loopback_traffic)
 kart_add_gtest(NAME test_cli_errors SOURCES test_cli_errors.cpp LIBS kart_test_support kart_common
                LABELS "integration;unit" TIMEOUT 120 ENV KART_DOMAIN_ID=12)
+# kart sim writes a recording in real time (LiDAR packets to a loopback port nobody reads), kart calibrate reads it.
+kart_add_gtest(NAME test_calibrate SOURCES test_calibrate.cpp LIBS kart_test_support
+               LABELS "integration" TIMEOUT 300 ENV KART_DOMAIN_ID=13)
