@@ -23,6 +23,16 @@ perception:
     find_mount_after_frames: 3     # ground not where T_base_lidar puts it this many frames: find it, take the mount
     mount_tilt_report_deg: 2.0     # a plane tilted this much, the same way for mount_tilt_frames: a mount error
     mount_tilt_frames: 50
+    local:                         # fast path: the ground per 15 deg sector and 3 m zone where one plane does not
+      enabled: true                #   hold it (a crest, a dip, the kart pitching on bumps within a revolution)
+      sectors: 24
+      zone_m: 3.0
+      zones: 8
+      band_m: 0.4                  # a bin's ground within this of its inner neighbour's
+      max_step_m: 0.15             #   and its height at most this far from it
+      min_points: 40
+      min_span_m: 2.0              # a slope only where the points spread this far (else an offset)
+      max_slope_change: 0.15
   grid:                          # centred on the LiDAR; rows forward, columns to the right
     length_m: 40.1               # 401 rows: an odd count puts the LiDAR in the centre row, 20 m of look-ahead
     width_m: 20.1                # 201 columns

@@ -8,6 +8,7 @@ add_library(kart_perception STATIC
   cost_blur.cpp
   cloud_io.cpp
   costmap_image.cpp
+  ground_local.cpp
   mount.cpp)
 target_link_libraries(kart_perception
   PUBLIC kart_common

@@ -44,6 +44,18 @@ void PerceptionParams::validate() const {
                "ground.mount_tilt_report_deg", "must be in (0, 28) deg");
   require_that(ground.mount_tilt_frames >= 1 && ground.mount_tilt_frames <= 100000, w, "ground.mount_tilt_frames",
                "must be in [1, 100000]");
+  const auto& lg = ground.local;
+  require_that(lg.sectors >= 1 && lg.sectors <= 360, w, "ground.local.sectors", "must be in [1, 360]");
+  require_that(lg.zones >= 1 && lg.zones <= 50 && lg.sectors * lg.zones <= 65535, w, "ground.local.zones",
+               "must be in [1, 50]");
+  require_that(lg.zone_m >= 0.5 && lg.zone_m <= 100.0, w, "ground.local.zone_m", "must be in [0.5, 100] m");
+  require_that(lg.band_m > 0.0 && lg.band_m <= 2.0, w, "ground.local.band_m", "must be in (0, 2] m");
+  require_that(lg.max_step_m > 0.0 && lg.max_step_m <= lg.band_m, w, "ground.local.max_step_m",
+               "must be in (0, band_m] m");
+  require_that(lg.min_points >= 3 && lg.min_points <= 100000, w, "ground.local.min_points", "must be in [3, 100000]");
+  require_that(lg.min_span_m >= 0.0 && lg.min_span_m <= 100.0, w, "ground.local.min_span_m", "must be in [0, 100] m");
+  require_that(lg.max_slope_change >= 0.0 && lg.max_slope_change <= 1.0, w, "ground.local.max_slope_change",
+               "must be in [0, 1]");
   require_that(grid.resolution_m >= 0.01 && grid.resolution_m <= 2.0, w, "grid.resolution_m", "must be in [0.01, 2] m");
   require_that(grid.length_m >= 1.0 && grid.width_m >= 1.0, w, "grid.length_m/width_m", "must be at least 1 m");
   require_that(rows() >= 4 && cols() >= 4 && rows() <= 4000 && cols() <= 4000, w, "grid",
@@ -144,6 +156,20 @@ PerceptionParams load_perception(config::Reader& r) {
     c.get("find_mount_after_frames", p.ground.find_mount_after_frames);
     c.get_deg_as_rad("mount_tilt_report_deg", p.ground.mount_tilt_report_rad);
     c.get("mount_tilt_frames", p.ground.mount_tilt_frames);
+    if (c.has("local")) {
+      config::Reader l = c.child("local");
+      auto& g = p.ground.local;
+      l.get("enabled", g.enabled);
+      l.get("sectors", g.sectors);
+      l.get("zone_m", g.zone_m);
+      l.get("zones", g.zones);
+      l.get("band_m", g.band_m);
+      l.get("max_step_m", g.max_step_m);
+      l.get("min_points", g.min_points);
+      l.get("min_span_m", g.min_span_m);
+      l.get("max_slope_change", g.max_slope_change);
+      l.finish();
+    }
     c.finish();
   }
   {
@@ -241,7 +267,12 @@ std::string describe(const PerceptionParams& p) {
     << ", fast_refine_passes: " << p.ground.fast_refine_passes
     << ", find_mount_after_frames: " << p.ground.find_mount_after_frames
     << ", mount_tilt_report_deg: " << p.ground.mount_tilt_report_rad * kRadToDeg
-    << ", mount_tilt_frames: " << p.ground.mount_tilt_frames << "}\n"
+    << ", mount_tilt_frames: " << p.ground.mount_tilt_frames << ", local: {enabled: "
+    << (p.ground.local.enabled ? "true" : "false") << ", sectors: " << p.ground.local.sectors
+    << ", zone_m: " << p.ground.local.zone_m << ", zones: " << p.ground.local.zones
+    << ", band_m: " << p.ground.local.band_m << ", max_step_m: " << p.ground.local.max_step_m << ", min_points: " << p.ground.local.min_points
+    << ", min_span_m: " << p.ground.local.min_span_m << ", max_slope_change: " << p.ground.local.max_slope_change
+    << "}}\n"
     << "  grid: {length_m: " << p.grid.length_m << ", width_m: " << p.grid.width_m
     << ", resolution_m: " << p.grid.resolution_m << ", max_obstacle_height_m: " << p.grid.max_obstacle_height_m << "}\n"
     << "  blur: {sigma_m: " << p.blur.sigma_m << ", auto_tune: " << (p.blur.auto_tune ? "true" : "false")

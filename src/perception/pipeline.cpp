@@ -31,12 +31,14 @@ struct Pipeline::Impl {
   double origin_x_m, origin_y_m;
   detail::FastGround fast_ground;
   detail::PclGround pcl_ground;
+  detail::LocalGround local_ground;
   detail::CostBlur blur;
 
   std::vector<Eigen::Vector3f> points;  // base frame, after crop
   std::vector<std::uint32_t> source;    // index into the input cloud
   std::vector<std::uint8_t> inlier_mask;
   std::vector<Cls> cls;
+  std::vector<float> heights;  // above the frame's plane
   std::vector<PointLabel> labels;
   std::vector<std::uint8_t> occupancy;
   std::vector<std::uint32_t> occupied;  // indices of the occupied cells
@@ -75,6 +77,7 @@ struct Pipeline::Impl {
         origin_y_m(T.translation().y() + (cols / 2 + 0.5) * p.grid.resolution_m),
         fast_ground(p.ground),
         pcl_ground(p.ground),
+        local_ground(p.ground.local),
         blur(p.blur, rows, cols, p.grid.resolution_m, rows / 2, cols / 2),
         occupancy(static_cast<std::size_t>(rows) * cols, 0) {
     non_ground.frame_id = "base";
@@ -493,10 +496,19 @@ bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, 
   const float thr = static_cast<float>(p.ground.distance_threshold_m);
   const float h_max = static_cast<float>(p.grid.max_obstacle_height_m);
   if (m.cls.size() < n) m.cls.resize(n);
+  if (m.heights.size() < n) m.heights.resize(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const Eigen::Vector3f& q = m.points[j];
+    m.heights[j] = plane.x() * q.x() + plane.y() * q.y() + plane.z() * q.z() + plane.w();
+  }
+  // The local ground where one plane does not hold it (fast path, with a plane found this frame).
+  const bool local = !paper && fit.found && p.ground.local.enabled;
+  if (local) m.local_ground.fit(m.points.data(), m.heights.data(), n, m.t_base_lidar.head<2>(), thr);
+  stats.local_ground_bins = local ? m.local_ground.fitted_bins() : 0;
   std::size_t n_ground = 0, n_obstacle = 0;
   for (std::size_t j = 0; j < n; ++j) {
     const Eigen::Vector3f& q = m.points[j];
-    const float h = plane.x() * q.x() + plane.y() * q.y() + plane.z() * q.z() + plane.w();
+    const float h = local ? m.heights[j] - m.local_ground.correction(j, q) : m.heights[j];
     Cls c;
     const bool is_ground = paper && fit.found ? m.inlier_mask[j] != 0 : std::abs(h) <= thr;
     if (is_ground) c = Cls::ground;

@@ -38,6 +38,35 @@ class FastGround {
   std::uint64_t rng_state_ = 0x9E3779B97F4A7C15ull;
 };
 
+/// The ground near and far, where one plane does not hold it (a crest, a dip, the kart pitching on bumps during a
+/// revolution): a height correction above the frame's plane, h = a + b x + c y, fitted per bin of azimuth sector
+/// (around the LiDAR) and range zone, from the inside out: each bin's candidates lie within `band` of its inner
+/// neighbour's correction, the bin starts from the median of their residuals (the ground outnumbers what stands
+/// on it), refines by least squares over the points within the ground threshold, and falls back to an offset
+/// only, or to its inner neighbour, where its points do not determine a slope or change it too much.
+class LocalGround {
+ public:
+  explicit LocalGround(const LocalGroundParams& params);
+  /// Fits the bins; `h` holds each point's height above the frame's plane. Keeps the points' bins.
+  void fit(const Eigen::Vector3f* points_base, const float* h, std::size_t count, const Eigen::Vector2f& lidar_xy,
+           float threshold_m);
+  /// The ground's height above the plane under point j of the last fit.
+  float correction(std::size_t j, const Eigen::Vector3f& p) const {
+    const Eigen::Vector3f& c = coef_[bin_[j]];
+    return c.x() + c.y() * p.x() + c.z() * p.y();
+  }
+  /// Bins whose correction was fitted (not inherited) in the last fit.
+  int fitted_bins() const { return fitted_; }
+
+ private:
+  LocalGroundParams params_;
+  std::vector<std::uint16_t> bin_;
+  std::vector<Eigen::Vector3f> coef_;
+  std::vector<std::vector<std::uint32_t>> members_;
+  std::vector<float> scratch_;
+  int fitted_ = 0;
+};
+
 /// The plain PCL call: SACSegmentation, SACMODEL_PERPENDICULAR_PLANE about +z, RANSAC, optimised coefficients.
 class PclGround {
  public:

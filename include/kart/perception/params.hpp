@@ -28,6 +28,30 @@ struct RoiParams {
   double self_y_half_m = 0.7;
 };
 
+/// The local ground (fast path): corrections to the frame's plane per azimuth sector and range zone.
+struct LocalGroundParams {
+  bool enabled = true;
+  /// Azimuth sectors round the LiDAR. 12 sectors of 30 deg are each scanned in 8 ms at 10 Hz: the kart's attitude
+  /// (pitching on bumps) hardly changes within one.
+  int sectors = 12;
+  /// Range zones of this depth from the LiDAR, m (the last zone reaches beyond). A 1 m crest over 30 m (curvature
+  /// up to 0.022 /m) departs from a chord by 0.1 m over 6 m and 0.025 m over 3 m: inside the ground threshold.
+  double zone_m = 3.0;
+  int zones = 8;
+  /// A bin's candidates lie within this height of its inner neighbour's correction, m.
+  double band_m = 0.4;
+  /// Largest change of height from the inner neighbour's correction (extrapolated) to a bin's, m: a 1 m crest
+  /// over 30 m bends away from a tangent by 0.1 m over 3 m.
+  double max_step_m = 0.15;
+  /// Fewest candidates for a bin to be fitted (else it inherits its inner neighbour).
+  int min_points = 40;
+  /// The slope prior: along a direction in which a bin's points spread less than half this, the inner neighbour's
+  /// slope holds (ridge regression), m.
+  double min_span_m = 2.0;
+  /// Largest change of slope from the inner neighbour (grade per grade): more is taken as an offset only.
+  double max_slope_change = 0.15;
+};
+
 struct GroundParams {
   /// RANSAC iterations of the PCL path (paper mode). PCL also stops early once 99 % confidence is reached.
   int max_iterations = 100;
@@ -64,6 +88,7 @@ struct GroundParams {
   /// way for mount_tilt_frames frames in a row, is reported once as a mounting error (a slope does not stay), rad.
   double mount_tilt_report_rad = 0.03490658503988659;
   int mount_tilt_frames = 50;
+  LocalGroundParams local;
 };
 
 struct GridParams {

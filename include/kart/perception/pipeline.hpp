@@ -40,6 +40,7 @@ struct FrameStats {
   bool decimated = false;           ///< input exceeded max_input_points
   bool plane_found = false;
   bool plane_from_previous = false; ///< fast path: the previous frame's plane won the RANSAC
+  int local_ground_bins = 0;        ///< bins of the local ground fitted this frame (LocalGroundParams)
   /// Ground plane in base: n . p + d = 0 with |n| = 1, n.z > 0; height above ground = n . p + d.
   Eigen::Vector4d plane_base = Eigen::Vector4d(0, 0, 1, 0);
   double lidar_height_m = 0.0;      ///< height of the LiDAR above the plane
