@@ -10,6 +10,11 @@ perception:
     self_x_min_m: -0.4           # the kart itself
     self_x_max_m: 1.6
     self_y_half_m: 0.7
+  isolation:                     # fast path, rain and dust: obstacle returns count in runs along their ring,
+    enabled: true                #   each within base_m + per_m * range of the next
+    base_m: 0.1
+    per_m: 0.007
+    both_within_m: 4.5           # nearer than this a run needs 3 returns (a 5 cm cone top still has 3), further 2
   ground:
     max_iterations: 100          # PCL RANSAC (paper mode)
     distance_threshold_m: 0.05

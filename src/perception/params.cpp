@@ -44,6 +44,10 @@ void PerceptionParams::validate() const {
                "ground.mount_tilt_report_deg", "must be in (0, 28) deg");
   require_that(ground.mount_tilt_frames >= 1 && ground.mount_tilt_frames <= 100000, w, "ground.mount_tilt_frames",
                "must be in [1, 100000]");
+  require_that(isolation.base_m >= 0.0 && isolation.base_m <= 2.0, w, "isolation.base_m", "must be in [0, 2] m");
+  require_that(isolation.both_within_m >= 0.0 && isolation.both_within_m <= 200.0, w, "isolation.both_within_m",
+               "must be in [0, 200] m");
+  require_that(isolation.per_m >= 0.0 && isolation.per_m <= 0.2, w, "isolation.per_m", "must be in [0, 0.2]");
   const auto& lg = ground.local;
   require_that(lg.sectors >= 1 && lg.sectors <= 360, w, "ground.local.sectors", "must be in [1, 360]");
   require_that(lg.zones >= 1 && lg.zones <= 50 && lg.sectors * lg.zones <= 65535, w, "ground.local.zones",
@@ -140,6 +144,14 @@ PerceptionParams load_perception(config::Reader& r) {
     c.get("self_x_min_m", p.roi.self_x_min_m);
     c.get("self_x_max_m", p.roi.self_x_max_m);
     c.get("self_y_half_m", p.roi.self_y_half_m);
+    c.finish();
+  }
+  if (r.has("isolation")) {
+    config::Reader c = r.child("isolation");
+    c.get("enabled", p.isolation.enabled);
+    c.get("base_m", p.isolation.base_m);
+    c.get("per_m", p.isolation.per_m);
+    c.get("both_within_m", p.isolation.both_within_m);
     c.finish();
   }
   {
@@ -258,6 +270,8 @@ std::string describe(const PerceptionParams& p) {
     << "  min_points: " << p.min_points << "\n"
     << "  roi: {z_min_m: " << p.roi.z_min_m << ", z_max_m: " << p.roi.z_max_m << ", self_x_min_m: " << p.roi.self_x_min_m
     << ", self_x_max_m: " << p.roi.self_x_max_m << ", self_y_half_m: " << p.roi.self_y_half_m << "}\n"
+    << "  isolation: {enabled: " << (p.isolation.enabled ? "true" : "false") << ", base_m: " << p.isolation.base_m
+    << ", per_m: " << p.isolation.per_m << ", both_within_m: " << p.isolation.both_within_m << "}\n"
     << "  ground: {max_iterations: " << p.ground.max_iterations
     << ", distance_threshold_m: " << p.ground.distance_threshold_m
     << ", axis_tolerance_deg: " << p.ground.axis_tolerance_rad * kRadToDeg << ", min_inliers: " << p.ground.min_inliers

@@ -20,7 +20,7 @@ constexpr double kDefaultScanPeriodS = 0.1;
 // Registration corrections below a quarter cell and this turn are the cells' quantisation (register_memory).
 constexpr double kRegisterMinTurnRad = 0.1 * 3.14159265358979323846 / 180.0;
 
-enum class Cls : std::uint8_t { ground, obstacle, below, above };
+enum class Cls : std::uint8_t { ground, obstacle, below, above, isolated };
 }  // namespace
 
 struct Pipeline::Impl {
@@ -39,6 +39,8 @@ struct Pipeline::Impl {
   std::vector<std::uint8_t> inlier_mask;
   std::vector<Cls> cls;
   std::vector<float> heights;  // above the frame's plane
+  std::vector<std::uint32_t> obstacle_order;  // obstacle points by ring and time (isolation)
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> obstacle_cells;  // (cell, point), sorted
   std::vector<PointLabel> labels;
   std::vector<std::uint8_t> occupancy;
   std::vector<std::uint32_t> occupied;  // indices of the occupied cells
@@ -519,6 +521,83 @@ bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, 
     n_ground += c == Cls::ground;
     n_obstacle += c == Cls::obstacle;
   }
+  // Rain and dust: an obstacle return with no obstacle return next to it along its ring is dropped.
+  if (!paper && p.isolation.enabled && n_obstacle > 0) {
+    auto& order = m.obstacle_order;
+    order.clear();
+    for (std::size_t j = 0; j < n; ++j)
+      if (m.cls[j] == Cls::obstacle) order.push_back(static_cast<std::uint32_t>(j));
+    const auto& src = cloud_lidar.points;
+    std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+      const PointXYZIRT& pa = src[m.source[a]];
+      const PointXYZIRT& pb = src[m.source[b]];
+      return pa.ring != pb.ring ? pa.ring < pb.ring : pa.time < pb.time;
+    });
+    // The firing order is the points' time along each ring: a cloud without per-point times (a file from another
+    // source) cannot say which returns are neighbours, and keeps them all.
+    const float t_first = src[m.source[order.front()]].time;
+    bool timed = false;
+    for (std::uint32_t j : order) timed = timed || src[m.source[j]].time != t_first;
+    if (!timed) order.clear();
+    const float base = static_cast<float>(p.isolation.base_m), per = static_cast<float>(p.isolation.per_m);
+    const Eigen::Vector3f lidar = m.t_base_lidar;
+    const float both_r2 = static_cast<float>(p.isolation.both_within_m * p.isolation.both_within_m);
+    // The obstacle returns by cell of 0.25 m, for the search across rings.
+    constexpr float kCell = 0.25f;
+    auto cell_key = [&](const Eigen::Vector3f& q) {
+      const auto cx = static_cast<std::int64_t>(std::floor(q.x() / kCell)) & 0xFFFFF;
+      const auto cy = static_cast<std::int64_t>(std::floor(q.y() / kCell)) & 0xFFFFF;
+      return static_cast<std::uint64_t>((cx << 20) | cy);
+    };
+    auto& by_cell = m.obstacle_cells;
+    by_cell.clear();
+    for (std::uint32_t j : order) by_cell.emplace_back(cell_key(m.points[j]), j);
+    std::sort(by_cell.begin(), by_cell.end());
+    auto supported_across_rings = [&](std::uint32_t a) {
+      const Eigen::Vector3f& q = m.points[a];
+      const int ring = src[m.source[a]].ring;
+      const float lim = static_cast<float>(p.isolation.base_m + p.isolation.per_m * (q - m.t_base_lidar).norm());
+      for (int dx = -1; dx <= 1; ++dx) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          const std::uint64_t key = cell_key(q + Eigen::Vector3f(dx * kCell, dy * kCell, 0.f));
+          auto it = std::lower_bound(by_cell.begin(), by_cell.end(), std::make_pair(key, std::uint32_t{0}));
+          for (; it != by_cell.end() && it->first == key; ++it) {
+            const std::uint32_t b = it->second;
+            if (std::abs(static_cast<int>(src[m.source[b]].ring) - ring) != 1) continue;
+            if ((m.points[b].head<2>() - q.head<2>()).squaredNorm() <= lim * lim) return true;
+          }
+        }
+      }
+      return false;
+    };
+    auto close = [&](std::uint32_t a, std::uint32_t b) {
+      if (src[m.source[a]].ring != src[m.source[b]].ring) return false;
+      const float r = (m.points[a] - lidar).norm();
+      const float lim = base + per * r;
+      return (m.points[a] - m.points[b]).squaredNorm() <= lim * lim;
+    };
+    // Runs of neighbouring returns along each ring: near the LiDAR an object puts many returns side by side and
+    // a run needs three (two particles side by side are not rare enough), further out two.
+    std::size_t isolated = 0;
+    for (std::size_t k0 = 0; k0 < order.size();) {
+      std::size_t k1 = k0 + 1;
+      while (k1 < order.size() && close(order[k1 - 1], order[k1])) ++k1;
+      const bool near = (m.points[order[k0]] - lidar).squaredNorm() < both_r2;
+      if (k1 - k0 < (near ? 3u : 2u)) {
+        // Beyond the near zone a lone return is kept where the ring above or below has one at the same place (a
+        // small cone far off, hit once by each of two rings).
+        bool supported = false;
+        for (std::size_t k = k0; k < k1 && !near && !supported; ++k) supported = supported_across_rings(order[k]);
+        if (!supported) {
+          for (std::size_t k = k0; k < k1; ++k) m.cls[order[k]] = Cls::isolated;
+          isolated += k1 - k0;
+        }
+      }
+      k0 = k1;
+    }
+    n_obstacle -= isolated;
+    stats.isolated_points = isolated;
+  }
   stats.ground_points = n_ground;
   stats.obstacle_points = n_obstacle;
   stats.plane_found = fit.found;
@@ -541,6 +620,7 @@ bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, 
       m.labels[i] = c == Cls::ground     ? PointLabel::ground
                     : c == Cls::obstacle ? PointLabel::obstacle
                     : c == Cls::below    ? PointLabel::below_ground
+                    : c == Cls::isolated ? PointLabel::isolated
                                          : PointLabel::above_band;
     }
     if (c != Cls::obstacle) continue;

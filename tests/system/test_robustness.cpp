@@ -4,7 +4,8 @@
 // scripts/robustness, the cases that guard what was fixed for them: the local map's registration against the
 // scans (the odometry cases: with a 1 deg steering offset every lap stopped before it), the grip margin (a kart
 // with 0.7 g where 0.9 g is configured ran wide into the hairpin with 0.8 of the configured grip), and the
-// mount and sensor cases perception must take. Each case must end in a clean lap (exit 0: completed, no cone hit,
+// mount and sensor cases perception must take (rain and dust: the isolated-return filter; bumps: the local
+// ground; the configured mount 0.5 m below the true one: the ground found anyway). Each case must end in a clean lap (exit 0: completed, no cone hit,
 // never off the track) no more than 15 % slower than the nominal lap of the same test run.
 #include <gtest/gtest.h>
 
@@ -26,6 +27,10 @@ struct Case {
 
 std::vector<std::string> plant(const std::string& kv) { return {"--plant-set", "vehicle." + kv}; }
 std::vector<std::string> world(const std::string& kv) { return {"--set", "sim." + kv}; }
+std::vector<std::string> join(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
 
 const std::vector<Case>& cases() {
   static const std::vector<Case> all = {
@@ -36,6 +41,9 @@ const std::vector<Case>& cases() {
       {"steering_noise_0.5deg", world("feedback.steering_noise_sigma_deg=0.5")},
       {"mount_pitch_+2deg", world("mount.pitch_deg=2")},
       {"dropout_10%", world("lidar.dropout_probability=0.1")},
+      {"spurious_0.5%", world("lidar.spurious_fraction=0.005")},
+      {"bumps_3cm", join(world("ground.bumps.height_m=0.03"), world("ground.bumps.wavelength_m=2"))},
+      {"config_0.5m_low", world("mount.z_m=0.5")},
   };
   return all;
 }

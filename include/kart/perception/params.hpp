@@ -16,6 +16,20 @@ enum class Mode { paper, fast };
 
 const char* to_string(Mode mode);
 
+/// Rain and dust (fast path): obstacle returns are kept in runs along their ring, each within base_m + per_m *
+/// range of the next: runs of at least 3 within both_within_m of the LiDAR, of at least 2 further out. A cone or a box puts several
+/// returns side by side on every ring that hits it (0.2 deg apart: 7 mm at 2 m, 7 cm at 20 m); a drop of rain
+/// or a grain of dust is one return with the surface far behind it on both sides.
+struct IsolationParams {
+  bool enabled = true;
+  double base_m = 0.1;     ///< the range noise (VLP-16: 3 cm) with a margin
+  double per_m = 0.007;    ///< twice the azimuth step of 0.2 deg at 10 Hz, per metre of range
+  /// Within this range of the LiDAR a run needs 3 returns, m: two particles side by side are not rare enough near
+  /// the sensor, and out to 4.5 m even the 5 cm top of a small cone spans 3 azimuth steps (0.2 deg: 1.6 cm there);
+  /// further out such a top puts 2 on a ring.
+  double both_within_m = 4.5;
+};
+
 struct RoiParams {
   /// Base-frame height band kept by the crop, m. Ground lies near z = 0 in base; -1.5..2.5 m keeps a few
   /// degrees of slope over 10 m and tall obstacles while dropping overhead structures and multipath below ground.
@@ -233,6 +247,7 @@ struct PerceptionParams {
   std::size_t min_points = 100;
   RoiParams roi;
   GroundParams ground;
+  IsolationParams isolation;
   GridParams grid;
   BlurParams blur;
   MemoryParams memory;

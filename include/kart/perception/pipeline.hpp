@@ -23,6 +23,7 @@ enum class PointLabel : std::uint8_t {
   below_ground = 4, ///< below the plane by more than the threshold (noise, multipath, a ditch)
   above_band = 5,   ///< higher than the obstacle band (overhead)
   skipped = 6,      ///< dropped by the decimation of an oversized cloud
+  isolated = 7,     ///< an obstacle return with no neighbour along its ring (rain, dust: RoiParams isolation)
 };
 
 /// Per-frame results and timings. `reason` is a static string ("" when the grid is ok).
@@ -37,6 +38,7 @@ struct FrameStats {
   std::size_t cropped_points = 0;   ///< points handed to ground removal
   std::size_t ground_points = 0;
   std::size_t obstacle_points = 0;
+  std::size_t isolated_points = 0;  ///< obstacle returns dropped as isolated (rain, dust)
   bool decimated = false;           ///< input exceeded max_input_points
   bool plane_found = false;
   bool plane_from_previous = false; ///< fast path: the previous frame's plane won the RANSAC

@@ -767,5 +767,64 @@ TEST(PerceptionBadInput, RecoversAfterBadFrames) {
   EXPECT_STREQ(stats.reason, "");
 }
 
+// --- rain and dust ---
+
+// Replaces a share of the returns with a particle at a random range of 0.3-4 m along the same beam (as rain or dust
+// does) and counts the occupied cells within 4.5 m of the LiDAR that the clean scene does not have.
+TEST(Isolation, ParticlesNearTheLidarStayOutOfTheGridAndTheConesStay) {
+  const Scene clean = synthetic::render(kart_straight(21));
+  PointCloud dusty = clean.cloud_lidar;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::size_t particles = 0;
+  for (auto& q : dusty.points) {
+    if (uni(rng) >= 0.01) continue;  // 1 %: twice the matrix's rain
+    const double norm = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z);
+    const double r = 0.3 + 3.7 * uni(rng);
+    q.x = static_cast<float>(q.x / norm * r);
+    q.y = static_cast<float>(q.y / norm * r);
+    q.z = static_cast<float>(q.z / norm * r);
+    q.intensity = 3.f;
+    ++particles;
+  }
+  ASSERT_GT(particles, 200u);
+  auto occupied_cells_near = [](const PerceptionParams& params, const PointCloud& cloud, std::size_t& isolated) {
+    Pipeline pipe(params, kTBaseLidar);
+    CostGrid grid;
+    FrameStats stats;
+    EXPECT_TRUE(pipe.process(cloud, grid, stats)) << stats.reason;
+    isolated = stats.isolated_points;
+    std::vector<std::size_t> cells;
+    for (int r = 0; r < grid.rows; ++r)
+      for (int c = 0; c < grid.cols; ++c)
+        if (pipe.occupancy()[static_cast<std::size_t>(r) * grid.cols + c] &&
+            std::hypot(grid.cell_x_m(r) - 0.6, grid.cell_y_m(c)) < 4.5)
+          cells.push_back(static_cast<std::size_t>(r) * grid.cols + c);
+    return cells;
+  };
+  PerceptionParams on = defaults_from_profile();
+  PerceptionParams off = on;
+  off.isolation.enabled = false;
+  std::size_t iso_clean = 0, iso_dusty = 0, iso_off = 0;
+  const auto base = occupied_cells_near(on, clean.cloud_lidar, iso_clean);
+  const auto with = occupied_cells_near(on, dusty, iso_dusty);
+  const auto without = occupied_cells_near(off, dusty, iso_off);
+  auto extra = [&](const std::vector<std::size_t>& v) {
+    std::size_t n = 0;
+    for (std::size_t c : v) n += std::find(base.begin(), base.end(), c) == base.end();
+    return n;
+  };
+  std::printf("particles %zu; cells within 4.5 m not in the clean scene: %zu with the filter, %zu without; isolated "
+              "returns dropped %zu (clean scene %zu)\n",
+              particles, extra(with), extra(without), iso_dusty, iso_clean);
+  EXPECT_GT(extra(without), 20u);  // the test can fail: without the filter the particles are obstacles
+  EXPECT_LE(extra(with), 1u);
+  // The cones near the LiDAR keep their cells: at most a tenth of the clean scene's are lost.
+  std::size_t kept = 0;
+  for (std::size_t c : base) kept += std::find(with.begin(), with.end(), c) != with.end();
+  EXPECT_GE(kept * 10, base.size() * 9);
+  EXPECT_GT(base.size(), 20u);
+}
+
 }  // namespace
 }  // namespace kart::perception
