@@ -87,6 +87,9 @@ int run(const CalibrateOptions& o) {
     } catch (const kart::lidar::SourceError& e) {
       throw UsageError(e.what());
     }
+    std::printf("calibrate lidar: listening on %s:%d for up to %.1f s\n", lidar.udp_address.c_str(), lidar.udp_port,
+                o.timeout_s);
+    std::fflush(stdout);
     kart::lidar::RevolutionBuilder builder{lidar};
     kart::PointCloud cloud;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.timeout_s);

@@ -71,6 +71,39 @@ TEST_F(CalibrateLidar, RecoversTheMountOfASimulatedRecording) {
   }
 }
 
+// Live: `kart sim` in real time sends its packets to a loopback port, `kart calibrate lidar --live` reads them there
+// (a lidar file naming that port), as it would read the sensor on the kart.
+TEST_F(CalibrateLidar, MeasuresTheMountLiveFromTheSensorsPackets) {
+  const int port = 46130;
+  const std::string lidar_yaml = dir_ + "/lidar.yaml";
+  {
+    std::FILE* f = std::fopen(lidar_yaml.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fprintf(f, "lidar:\n  udp:\n    address: 127.0.0.1\n    port: %d\n    position_port: 0\n", port);
+    std::fclose(f);
+  }
+  kart::test::Process cal({kart::test::kart_bin(), "calibrate", "lidar", "--live", "--lidar-config", lidar_yaml,
+                           "--revolutions", "8", "--timeout", "30"});
+  // The sim starts once the receiver is bound (calibrate says so).
+  ASSERT_TRUE(cal.wait_for_text("listening on 127.0.0.1:" + std::to_string(port), 30s)) << cal.err_text();
+  const auto sim = kart::test::run(
+      {kart::test::kart_bin(), "sim", "--max-sim-time-s", "1.5", "--lidar-to", "127.0.0.1:" + std::to_string(port),
+       "--can-bind", "127.0.0.1:" + std::to_string(port + 1), "--set", "sim.mount.pitch_deg=-1.5", "--set",
+       "sim.mount.roll_deg=1.0"},
+      60s);
+  ASSERT_EQ(sim.exit_code, 4) << sim.err;
+  const auto code = cal.wait(60s);
+  ASSERT_TRUE(code.has_value());
+  std::string out;
+  for (const auto& l : cal.out_lines()) out += l + "\n";
+  ASSERT_EQ(*code, 0) << out << cal.err_text();
+  Mount m{};
+  ASSERT_TRUE(parse_mount(out, m)) << out;
+  EXPECT_NEAR(m.pitch, -1.5, 0.2) << out;
+  EXPECT_NEAR(m.roll, 1.0, 0.2) << out;
+  EXPECT_NEAR(m.z, 0.75, 0.02) << out;
+}
+
 TEST_F(CalibrateLidar, PrintsAPlaneForTheSharedRealRecordings) {
   const std::string data = kart::test::data_dir();
   if (data.empty()) GTEST_SKIP() << "no shared data (KART_DATA_DIR)";

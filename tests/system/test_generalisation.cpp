@@ -13,8 +13,10 @@
 //     bit-identical from run to run and a few of these tracks (cones 4-5 m apart) are marginal: six runs on the
 //     code of 2026-12-20 gave 20, 19, 20, 20, 19 and 18 of 20, the failures a stop inside or one cone touched,
 //     never off the track (before the boundary-pair links, the local map and the confirmed corridor: 10 of 20);
+//     on the code of 2026-12-21 (the local ground, the rain filter): 20 of 20;
 //   Formula Student family: the exit code agrees with the report on every track, and at most 3 of 20 runs end off
-//     the track (four runs on the final code of 2026-12-20: 1, 0, 1 and 2 off). The target (no run off the track, no cone hit, 19 of 20 clean) is not met yet: the table says how
+//     the track (four runs on the final code of 2026-12-20: 1, 0, 1 and 2 off; on the code of 2026-12-21: 14 of 20
+//     clean, 2 off). The target (no run off the track, no cone hit, 19 of 20 clean) is not met yet: the table says how
 //     far from it the family is.
 #include <gtest/gtest.h>
 
