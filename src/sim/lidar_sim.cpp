@@ -78,6 +78,21 @@ bool enter_box(const double org[3], const double dir[3], const double lo[3], con
   return enter_axis >= 0 && t_enter > 1e-6 && t_enter < best;
 }
 
+// The ray's entry into the box when nearer than `best`: updates best and the hit (normal, reflectivity, object).
+bool hit_box(const double org[3], const Eigen::Vector3d& d, const double lo[3], const double hi[3],
+             std::uint8_t reflectivity, std::int64_t object, double& best, LidarSim::Hit& hit) {
+  const double dir[3] = {d.x(), d.y(), d.z()};
+  double t_enter = 0.0, enter_sign = 0.0;
+  int enter_axis = -1;
+  if (!enter_box(org, dir, lo, hi, best, t_enter, enter_axis, enter_sign)) return false;
+  best = t_enter;
+  hit.normal = Eigen::Vector3d::Zero();
+  hit.normal[enter_axis] = enter_sign;
+  hit.reflectivity = reflectivity;
+  hit.object = object;
+  return true;
+}
+
 }  // namespace
 
 ConeShape ConeShape::fs_small(double x_m, double y_m) {
@@ -520,17 +535,7 @@ bool LidarSim::cast(const Ray& ray, Hit& hit) const {
       const double lo[3] = {-w, -w, c.z_base_m};
       const double hi[3] = {w, w, c.z_base_m + c.shape.plate_height_m};
       const double org[3] = {qx, qy, o.z()};
-      const double dir[3] = {d.x(), d.y(), d.z()};
-      double t_enter = 0.0, enter_sign = 0.0;
-      int enter_axis = -1;
-      if (enter_box(org, dir, lo, hi, best, t_enter, enter_axis, enter_sign)) {
-        best = t_enter;
-        found = true;
-        hit.normal = Eigen::Vector3d::Zero();
-        hit.normal[enter_axis] = enter_sign;
-        hit.reflectivity = c.shape.reflectivity;
-        hit.object = ci;
-      }
+      found |= hit_box(org, d, lo, hi, c.shape.reflectivity, ci, best, hit);
     }
   }
   for (std::size_t bi = 0; bi < boxes_.size(); ++bi) {
@@ -539,17 +544,7 @@ bool LidarSim::cast(const Ray& ray, Hit& hit) const {
     const double lo[3] = {b.x_m - b.half_width_m, b.y_m - b.half_width_m, z0 - 0.05};  // sunk a little: no gap
     const double hi[3] = {b.x_m + b.half_width_m, b.y_m + b.half_width_m, z0 + b.height_m};
     const double org[3] = {o.x(), o.y(), o.z()};
-    const double dir[3] = {d.x(), d.y(), d.z()};
-    double t_enter = 0.0, enter_sign = 0.0;
-    int enter_axis = -1;
-    if (enter_box(org, dir, lo, hi, best, t_enter, enter_axis, enter_sign)) {
-      best = t_enter;
-      found = true;
-      hit.normal = Eigen::Vector3d::Zero();
-      hit.normal[enter_axis] = enter_sign;
-      hit.reflectivity = b.reflectivity;
-      hit.object = static_cast<std::int64_t>(cones_.size() + bi);
-    }
+    found |= hit_box(org, d, lo, hi, b.reflectivity, static_cast<std::int64_t>(cones_.size() + bi), best, hit);
   }
   if (found) hit.range_m = best;
   return found;
