@@ -86,6 +86,11 @@ Reader Reader::child(const std::string& key) {
   return Reader(n, where_ + ": " + key);
 }
 
+Reader Reader::section(const std::string& key) {
+  if (!has(key)) fail(key, "the file needs a top-level '" + key + ":' map");
+  return child(key);
+}
+
 void Reader::finish() {
   if (!node_ || !node_.IsMap()) return;
   for (const auto& kv : node_) {

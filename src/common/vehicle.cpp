@@ -80,7 +80,7 @@ VehicleParams load_vehicle(config::Reader& r) {
 
 VehicleParams load_vehicle_file(const std::string& path, const std::vector<std::string>& sets) {
   config::Reader root = config::Reader::from_file(path, sets);
-  config::Reader v = root.child("vehicle");
+  config::Reader v = root.section("vehicle");
   VehicleParams p = load_vehicle(v);
   root.finish();
   return p;

@@ -40,7 +40,7 @@ LidarParams load_lidar(config::Reader& r) {
 
 LidarParams load_lidar_file(const std::string& path) {
   config::Reader root = config::Reader::from_file(path);
-  config::Reader l = root.child("lidar");
+  config::Reader l = root.section("lidar");
   LidarParams p = load_lidar(l);
   root.finish();
   return p;

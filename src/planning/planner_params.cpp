@@ -91,7 +91,7 @@ PlannerParams load_planner(config::Reader& r, const VehicleParams& vehicle) {
 
 PlannerParams load_planner_file(const std::string& path, const VehicleParams& vehicle) {
   config::Reader root = config::Reader::from_file(path);
-  config::Reader r = root.child("planner");
+  config::Reader r = root.section("planner");
   PlannerParams p = load_planner(r, vehicle);
   root.finish();
   return p;

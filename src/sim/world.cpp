@@ -86,6 +86,43 @@ void WorldParams::validate() const {
   feedback.validate();
 }
 
+void ObstacleSpec::validate() const {
+  const std::string w = "sim.obstacle";
+  config::require_that(size_m >= 0.0 && size_m <= 5.0, w, "size_m", "must be in [0, 5] m (0: no obstacle)");
+  config::require_that(height_m > 0.0 && height_m < 3.0, w, "height_m", "must be in (0, 3) m");
+  config::require_that(at_m >= 0.0 && std::isfinite(at_m), w, "at_m", "must be a distance >= 0 along the track");
+  config::require_that(std::isfinite(offset_m) && std::abs(offset_m) <= 20.0, w, "offset_m",
+                       "must be within +-20 m of the centreline");
+}
+
+void load_obstacle(config::Reader& sim, ObstacleSpec& out) {
+  if (!sim.has("obstacle")) return;
+  auto b = sim.child("obstacle");
+  b.get("at_m", out.at_m);
+  b.get("offset_m", out.offset_m);
+  b.get("size_m", out.size_m);
+  b.get("height_m", out.height_m);
+  b.finish();
+  out.validate();
+}
+
+BoxShape place_obstacle(const Track& track, const ObstacleSpec& spec) {
+  spec.validate();
+  if (!track.has_lap && spec.at_m > track.length_m)
+    throw config::ConfigError("sim.obstacle.at_m: " + std::to_string(spec.at_m) + " m lies past the open track's end (" +
+                              std::to_string(track.length_m) + " m)");
+  const Pose2 p = track.pose_at(spec.at_m);
+  BoxShape box;
+  box.x_m = p.x_m - std::sin(p.yaw_rad) * spec.offset_m;
+  box.y_m = p.y_m + std::cos(p.yaw_rad) * spec.offset_m;
+  box.half_width_m = 0.5 * spec.size_m;
+  box.height_m = spec.height_m;
+  if (!track.inside(box.x_m, box.y_m, -box.half_width_m))
+    throw config::ConfigError("sim.obstacle: a box at " + std::to_string(spec.at_m) + " m, " +
+                              std::to_string(spec.offset_m) + " m off the centreline, does not lie inside the track");
+  return box;
+}
+
 void load_world_params(config::Reader& sim, WorldParams& out) {
   if (sim.has("mount")) {
     auto m = sim.child("mount");

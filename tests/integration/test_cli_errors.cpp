@@ -120,6 +120,23 @@ TEST_F(CliErrors, UnknownYamlKeyInAParticipantConfigStopsIt) {
   EXPECT_EQ(count_lines(r.err), 1) << r.err;
 }
 
+TEST_F(CliErrors, AFileWithoutItsSectionIsRefusedNotReadAsDefaults) {
+  // An empty file, or a file of another kind, would otherwise leave every parameter at its built-in default.
+  const std::string empty = dir_ + "/empty.yaml";
+  std::ofstream(empty) << "";
+  const std::string other = dir_ + "/other.yaml";
+  std::ofstream(other) << "perception:\n  mode: fast\n";
+  for (const std::string& f : {empty, other}) {
+    const auto r = kart::test::run({kart::test::kart_bin(), "check-config", "--vehicle", f}, 60s);
+    EXPECT_EQ(r.exit_code, 1) << f;
+    EXPECT_NE(r.err.find("the file needs a top-level 'vehicle:' map"), std::string::npos) << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  }
+  const auto r = kart::test::run({kart::test::kart_bin(), "sim", "--plant", empty, "--max-sim-time-s", "1"}, 60s);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("the file needs a top-level 'vehicle:' map"), std::string::npos) << r.err;
+}
+
 TEST_F(CliErrors, SimulatorOverridesAndThePlantAreCheckedBeforeAnythingRuns) {
   const std::string kart = kart::test::kart_bin();
   // An override that names no key the simulator reads: refused with its name, in one line.

@@ -43,6 +43,8 @@ class Reader {
   void get_deg_as_rad(const std::string& key, float& value_rad);
   /// A nested map. The child's keys are checked when the child's finish() runs; finish() here also checks it.
   Reader child(const std::string& key);
+  /// A file's top-level section: like child(), but a file without it (empty, or another kind of file) is an error.
+  Reader section(const std::string& key);
   bool has_child(const std::string& key) const { return has(key); }
 
   /// Throws ConfigError when the map holds keys that were never read.

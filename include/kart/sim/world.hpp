@@ -9,6 +9,8 @@
 #include <random>
 
 #include "kart/common/config.hpp"
+#include "kart/sim/lidar_sim.hpp"
+#include "kart/sim/track.hpp"
 
 namespace kart::sim {
 
@@ -82,5 +84,22 @@ struct WorldParams {
 
 /// Reads the sections `mount:`, `body:` and `feedback:` of the sim map (each optional; angles in degrees).
 void load_world_params(config::Reader& sim, WorldParams& out);
+
+/// A stationary obstacle on the track: a box placed by its distance along the centreline and its offset from it.
+struct ObstacleSpec {
+  double at_m = 0.0;      ///< arc length along the centreline from the start
+  double offset_m = 0.0;  ///< from the centreline, + = left
+  double size_m = 0.0;    ///< side of the box's square footprint; 0: no obstacle
+  double height_m = 0.5;
+  bool none() const { return size_m <= 0.0; }
+  void validate() const;
+};
+
+/// Reads the sim map's optional `obstacle:` section.
+void load_obstacle(config::Reader& sim, ObstacleSpec& out);
+
+/// The box where `spec` puts it on `track`. Throws config::ConfigError when it lies past an open track's end or
+/// not wholly inside the track.
+BoxShape place_obstacle(const Track& track, const ObstacleSpec& spec);
 
 }  // namespace kart::sim

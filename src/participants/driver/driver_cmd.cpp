@@ -518,7 +518,7 @@ int run(const Options& o) {
   if (!o.no_can) {
     const std::string file = o.can_config.empty() ? dir + "can.yaml" : o.can_config;
     config::Reader root = config::Reader::from_file(file);
-    config::Reader c = root.child("can");
+    config::Reader c = root.section("can");
     can_params = can::load_can_params(c);
     root.finish();
     if (!o.can_uri.empty()) can_params.bus = o.can_uri;

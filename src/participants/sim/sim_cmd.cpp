@@ -64,17 +64,12 @@ struct SimConfig {
   sim::TrackGeneratorParams generator_fs = sim::track_family_defaults(sim::TrackFamily::formula_student);
   sim::TrackLoadOptions track;
   double hill_at_m = std::numeric_limits<double>::quiet_NaN();  // the hill's arc length along the track, if given
-  struct Obstacle {
-    double at_m = 0.0;      // arc length along the centreline from the start
-    double offset_m = 0.0;  // from the centreline, + = left
-    double size_m = 0.0;    // side of the cube's footprint; 0: none
-    double height_m = 0.5;
-  } obstacle;
+  sim::ObstacleSpec obstacle;
 };
 
 SimConfig load_sim_config(const std::string& path, const std::vector<std::string>& sets) {
   config::Reader root = config::Reader::from_file(path, sets);
-  config::Reader r = root.child("sim");
+  config::Reader r = root.section("sim");
   SimConfig c;
   auto& s = c.session;
   r.get("lockstep_latency_s", s.lockstep_latency_s);
@@ -101,19 +96,7 @@ SimConfig load_sim_config(const std::string& path, const std::vector<std::string
     auto g = r.child("ground");
     s.ground = sim::load_ground(g, c.hill_at_m);
   }
-  if (r.has("obstacle")) {
-    auto b = r.child("obstacle");
-    b.get("at_m", c.obstacle.at_m);
-    b.get("offset_m", c.obstacle.offset_m);
-    b.get("size_m", c.obstacle.size_m);
-    b.get("height_m", c.obstacle.height_m);
-    if (!(c.obstacle.size_m >= 0.0 && c.obstacle.size_m <= 5.0)) b.fail("size_m", "must be in [0, 5] m (0: no obstacle)");
-    if (!(c.obstacle.height_m > 0.0 && c.obstacle.height_m < 3.0)) b.fail("height_m", "must be in (0, 3) m");
-    if (!(c.obstacle.at_m >= 0.0)) b.fail("at_m", "must be a distance >= 0 along the track");
-    if (!std::isfinite(c.obstacle.offset_m) || std::abs(c.obstacle.offset_m) > 20.0)
-      b.fail("offset_m", "must be within +-20 m of the centreline");
-    b.finish();
-  }
+  sim::load_obstacle(r, c.obstacle);
   if (r.has("lap")) {
     auto l = r.child("lap");
     l.get("off_track_tolerance_m", s.lap.off_track_tolerance_m);
@@ -217,19 +200,8 @@ void place_on_track(const sim::Track& track, SimConfig& cfg) {
                   s.ground.hill_height_m > 0 ? "high" : "deep", s.ground.hill_diameter_m, s.ground.hill_x_m,
                   s.ground.hill_y_m);
   const auto& ob = cfg.obstacle;
-  if (ob.size_m <= 0.0) return;
-  if (track.has_lap ? false : ob.at_m > track.length_m)
-    throw config::ConfigError("sim.obstacle.at_m: " + std::to_string(ob.at_m) + " m lies past the open track's end (" +
-                              std::to_string(track.length_m) + " m)");
-  const Pose2 p = track.pose_at(ob.at_m);
-  sim::BoxShape box;
-  box.x_m = p.x_m - std::sin(p.yaw_rad) * ob.offset_m;
-  box.y_m = p.y_m + std::cos(p.yaw_rad) * ob.offset_m;
-  box.half_width_m = 0.5 * ob.size_m;
-  box.height_m = ob.height_m;
-  if (!track.inside(box.x_m, box.y_m, -box.half_width_m))
-    throw config::ConfigError("sim.obstacle: a box at " + std::to_string(ob.at_m) + " m, " +
-                              std::to_string(ob.offset_m) + " m off the centreline, does not lie inside the track");
+  if (ob.none()) return;
+  const sim::BoxShape box = sim::place_obstacle(track, ob);
   s.obstacles.push_back(box);
   KART_LOG_INFO(kLog, "obstacle: a %.2f m box, %.2f m high, at (%.2f, %.2f): %.0f m along the track, %.2f m %s",
                 ob.size_m, ob.height_m, box.x_m, box.y_m, ob.at_m, std::abs(ob.offset_m),
@@ -279,7 +251,7 @@ int run(const Options& o) {
   const std::string can_uri = "udp://127.0.0.1:0?listen=" + o.can_bind;
   auto bus = can::open_bus(can_uri);
   config::Reader can_root = config::Reader::from_file(o.can_config.empty() ? dir + "can.yaml" : o.can_config);
-  config::Reader can_reader = can_root.child("can");
+  config::Reader can_reader = can_root.section("can");
   const can::CanParams can_params = can::load_can_params(can_reader);
   can_root.finish();
   const std::string dbc = can_params.dbc[0] == '/' ? can_params.dbc : dds::profiles_dir() + "/" + can_params.dbc;

@@ -13,6 +13,7 @@
 #include "kart/common/vehicle.hpp"
 #include "kart/lidar/vlp16_decoder.hpp"
 #include "kart/sim/lidar_sim.hpp"
+#include "kart/sim/track_generator.hpp"
 
 namespace kart::sim {
 namespace {
@@ -112,6 +113,39 @@ TEST(WorldParams, ReadFromTheSimMapInDegreesAndRefusedOutOfRangeOrUnknown) {
   }
   auto scale = config::Reader::from_string("feedback: {speed_scale: 3}\n");
   EXPECT_THROW(load_world_params(scale, w2), config::ConfigError);
+}
+
+TEST(Obstacle, PlacedByItsDistanceAlongTheTrackAndItsOffsetAndRefusedOutsideTheTrack) {
+  const Track track = builtin_track();
+  auto r = config::Reader::from_string("obstacle: {size_m: 0.5, height_m: 0.5, at_m: 80, offset_m: 0.6}\n");
+  ObstacleSpec spec;
+  load_obstacle(r, spec);
+  r.finish();
+  ASSERT_FALSE(spec.none());
+  const BoxShape box = place_obstacle(track, spec);
+  const Pose2 p = track.pose_at(80.0);
+  // 0.6 m to the left of the centreline's heading there.
+  EXPECT_NEAR(box.x_m, p.x_m - 0.6 * std::sin(p.yaw_rad), 1e-9);
+  EXPECT_NEAR(box.y_m, p.y_m + 0.6 * std::cos(p.yaw_rad), 1e-9);
+  EXPECT_NEAR(box.half_width_m, 0.25, 1e-12);
+  EXPECT_NEAR(box.height_m, 0.5, 1e-12);
+  EXPECT_TRUE(track.inside(box.x_m, box.y_m, -box.half_width_m));
+  // Without the section, no obstacle.
+  auto none = config::Reader::from_string("mount: {z_m: 0}\n");
+  ObstacleSpec absent;
+  load_obstacle(none, absent);
+  EXPECT_TRUE(absent.none());
+  // Off the track (20 m from the centreline of a track 5-6.6 m wide), out of range, an unknown key: refused.
+  ObstacleSpec off = spec;
+  off.offset_m = 20.0;
+  EXPECT_THROW(place_obstacle(track, off), config::ConfigError);
+  for (const char* text : {"obstacle: {size_m: 6}\n", "obstacle: {size_m: 0.5, height_m: 0}\n",
+                           "obstacle: {size_m: 0.5, at_m: -1}\n", "obstacle: {size_m: 0.5, offset_m: 25}\n",
+                           "obstacle: {size: 0.5}\n"}) {
+    auto bad = config::Reader::from_string(text);
+    ObstacleSpec b;
+    EXPECT_THROW(load_obstacle(bad, b), config::ConfigError) << text;
+  }
 }
 
 // --- the sensor ---------------------------------------------------------------------------------------------------
