@@ -36,7 +36,7 @@ perception:
       band_m: 0.4                  # a bin's ground within this of its inner neighbour's
       max_step_m: 0.15             #   and its height at most this far from it
       min_points: 40
-      min_span_m: 2.0              # a slope only where the points spread this far (else an offset)
+      prior_width_m: 2.0           # a slope only where the points spread this far (else the inner one)
       max_slope_change: 0.15
   grid:                          # centred on the LiDAR; rows forward, columns to the right
     length_m: 40.1               # 401 rows: an odd count puts the LiDAR in the centre row, 20 m of look-ahead
@@ -50,6 +50,7 @@ perception:
     margin_m: 0.3
     max_gap_revolutions: 5       # a longer gap between clouds (or no odometry) starts the memory afresh
     keep_revolutions: 30         # the local map: obstacles anywhere in the grid for 3 s after last seen
+    confirm_revolutions: 10      # seen in one revolution only: kept this long (ground on a slope, rain, dust)
     register_scan: true          # align the carried map with each revolution (ICP), so odometry errors do not add up
     register_gate_m: 0.5         # a remembered point matches the nearest occupied cell this close
     register_iterations: 3

@@ -57,7 +57,7 @@ void PerceptionParams::validate() const {
   require_that(lg.max_step_m > 0.0 && lg.max_step_m <= lg.band_m, w, "ground.local.max_step_m",
                "must be in (0, band_m] m");
   require_that(lg.min_points >= 3 && lg.min_points <= 100000, w, "ground.local.min_points", "must be in [3, 100000]");
-  require_that(lg.min_span_m >= 0.0 && lg.min_span_m <= 100.0, w, "ground.local.min_span_m", "must be in [0, 100] m");
+  require_that(lg.prior_width_m >= 0.0 && lg.prior_width_m <= 100.0, w, "ground.local.prior_width_m", "must be in [0, 100] m");
   require_that(lg.max_slope_change >= 0.0 && lg.max_slope_change <= 1.0, w, "ground.local.max_slope_change",
                "must be in [0, 1]");
   require_that(grid.resolution_m >= 0.01 && grid.resolution_m <= 2.0, w, "grid.resolution_m", "must be in [0.01, 2] m");
@@ -125,6 +125,8 @@ void PerceptionParams::validate() const {
                "memory.register_max_turn_deg", "must be in (0, 30] deg");
   require_that(memory.keep_revolutions >= 0 && memory.keep_revolutions <= 100, w, "memory.keep_revolutions",
                "must be in [0, 100] (0: the blind zone only)");
+  require_that(memory.confirm_revolutions >= 0 && memory.confirm_revolutions <= 100, w, "memory.confirm_revolutions",
+               "must be in [0, 100] (0: no confirmation)");
   require_that(blur.link_cost > 0.0 && blur.link_cost <= 200.0, w, "blur.link_cost", "must be in (0, 200]");
 }
 
@@ -178,7 +180,7 @@ PerceptionParams load_perception(config::Reader& r) {
       l.get("band_m", g.band_m);
       l.get("max_step_m", g.max_step_m);
       l.get("min_points", g.min_points);
-      l.get("min_span_m", g.min_span_m);
+      l.get("prior_width_m", g.prior_width_m);
       l.get("max_slope_change", g.max_slope_change);
       l.finish();
     }
@@ -200,6 +202,7 @@ PerceptionParams load_perception(config::Reader& r) {
     c.get("margin_m", p.memory.margin_m);
     c.get("max_gap_revolutions", p.memory.max_gap_revolutions);
     c.get("keep_revolutions", p.memory.keep_revolutions);
+    c.get("confirm_revolutions", p.memory.confirm_revolutions);
     c.get("register_scan", p.memory.register_scan);
     c.get("register_gate_m", p.memory.register_gate_m);
     c.get("register_iterations", p.memory.register_iterations);
@@ -248,8 +251,7 @@ PerceptionParams load_perception(config::Reader& r) {
 
 PerceptionParams load_perception_file(const std::string& path) {
   config::Reader root = config::Reader::from_file(path);
-  if (!root.has("perception")) root.fail("perception", "the file needs a top-level 'perception:' map");
-  config::Reader r = root.child("perception");
+  config::Reader r = root.section("perception");
   PerceptionParams p = load_perception(r);
   root.finish();
   return p;
@@ -285,7 +287,7 @@ std::string describe(const PerceptionParams& p) {
     << (p.ground.local.enabled ? "true" : "false") << ", sectors: " << p.ground.local.sectors
     << ", zone_m: " << p.ground.local.zone_m << ", zones: " << p.ground.local.zones
     << ", band_m: " << p.ground.local.band_m << ", max_step_m: " << p.ground.local.max_step_m << ", min_points: " << p.ground.local.min_points
-    << ", min_span_m: " << p.ground.local.min_span_m << ", max_slope_change: " << p.ground.local.max_slope_change
+    << ", prior_width_m: " << p.ground.local.prior_width_m << ", max_slope_change: " << p.ground.local.max_slope_change
     << "}}\n"
     << "  grid: {length_m: " << p.grid.length_m << ", width_m: " << p.grid.width_m
     << ", resolution_m: " << p.grid.resolution_m << ", max_obstacle_height_m: " << p.grid.max_obstacle_height_m << "}\n"
@@ -307,7 +309,7 @@ std::string describe(const PerceptionParams& p) {
     << "  memory: {enabled: " << (p.memory.enabled ? "true" : "false")
     << ", lowest_beam_deg: " << p.memory.lowest_beam_deg << ", min_obstacle_height_m: " << p.memory.min_obstacle_height_m
     << ", margin_m: " << p.memory.margin_m << ", max_gap_revolutions: " << p.memory.max_gap_revolutions
-    << ", keep_revolutions: " << p.memory.keep_revolutions
+    << ", keep_revolutions: " << p.memory.keep_revolutions << ", confirm_revolutions: " << p.memory.confirm_revolutions
     << ", register_scan: " << (p.memory.register_scan ? "true" : "false")
     << ", register_gate_m: " << p.memory.register_gate_m << ", register_iterations: " << p.memory.register_iterations
     << ", register_min_matches: " << p.memory.register_min_matches

@@ -63,6 +63,11 @@ struct Pipeline::Impl {
   std::vector<Eigen::Vector2f> remembered, carried, next;
   // Revolutions since each remembered obstacle was last seen (in step with the vectors above).
   std::vector<std::uint16_t> remembered_age, carried_age, next_age;
+  // Revolutions in which each remembered obstacle (or one within a cell of it) was seen, up to 255: an obstacle seen
+  // once is kept only for confirm_revolutions (MemoryParams).
+  std::vector<std::uint8_t> remembered_hits, carried_hits, next_hits;
+  // Index into `next` of each cell this scan sees occupied, -1 elsewhere (reset after each merge).
+  std::vector<std::int32_t> seen_index;
   std::uint32_t last_seq = 0;
   Odometry last_odometry;
   double scan_period_s = kDefaultScanPeriodS;
@@ -93,6 +98,8 @@ struct Pipeline::Impl {
                            : static_cast<std::size_t>(3.2 * r * r / (p.grid.resolution_m * p.grid.resolution_m)) + 16;
     for (auto* v : {&remembered, &carried, &next}) v->reserve(cells);
     for (auto* v : {&remembered_age, &carried_age, &next_age}) v->reserve(cells);
+    for (auto* v : {&remembered_hits, &carried_hits, &next_hits}) v->reserve(cells);
+    seen_index.assign(static_cast<std::size_t>(rows) * cols, -1);
   }
 
   Eigen::Isometry3d mount() const {
@@ -174,6 +181,7 @@ struct Pipeline::Impl {
   void carry(const Odometry& odo, std::uint32_t seq, FrameStats& stats) {
     carried.clear();
     carried_age.clear();
+    carried_hits.clear();
     const std::uint32_t gap = seq - last_seq;  // wraps like the sequence numbers
     const bool usable = memory_on() && odo.known && last_odometry.known && gap >= 1 &&
                         gap <= static_cast<std::uint32_t>(params.memory.max_gap_revolutions) &&
@@ -190,6 +198,7 @@ struct Pipeline::Impl {
         const float x = remembered[i].x() - dx, y = remembered[i].y() - dy;
         carried.emplace_back(c * x + s * y, -s * x + c * y);
         carried_age.push_back(static_cast<std::uint16_t>(std::min<std::uint32_t>(remembered_age[i] + gap, 60000)));
+        carried_hits.push_back(remembered_hits[i]);
       }
     } else if (!remembered.empty()) {
       stats.memory_reset = true;
@@ -205,9 +214,12 @@ struct Pipeline::Impl {
     return ex * ex + ey * ey <= radius_m * radius_m;
   }
 
-  // Whether a carried obstacle stays: always in the blind zone (the scan cannot see there), elsewhere (the local
-  // map) for keep_revolutions after it was last seen.
-  bool keeps(const Eigen::Vector2f& q, std::uint16_t age) const {
+  // Whether a carried obstacle stays: seen in one revolution only, for confirm_revolutions (a return of the ground
+  // taken for an obstacle, rain, a ring's arc across a slope seldom recurs where it was); confirmed, always in the
+  // blind zone (the scan cannot see there) and elsewhere (the local map) for keep_revolutions after it was last seen.
+  bool keeps(const Eigen::Vector2f& q, std::uint16_t age, std::uint8_t hits) const {
+    const int confirm = params.memory.confirm_revolutions;
+    if (confirm > 0 && hits < 2) return age <= confirm;
     return in_zone(q, memory_radius_m) || age <= params.memory.keep_revolutions;
   }
 
@@ -229,7 +241,7 @@ struct Pipeline::Impl {
       double sp_x = 0, sp_y = 0, sq_x = 0, sq_y = 0, spp = 0, sxx = 0, sxy = 0;
       std::size_t n = 0;
       for (std::size_t i = 0; i < carried.size(); ++i) {
-        if (!keeps(carried[i], carried_age[i])) continue;
+        if (!keeps(carried[i], carried_age[i], carried_hits[i])) continue;
         const Eigen::Vector2f& q0 = carried[i];
         if (in_zone(q0, zone_m)) continue;
         const double px = c * q0.x() - s * q0.y() + tx, py = s * q0.x() + c * q0.y() + ty;
@@ -298,9 +310,11 @@ struct Pipeline::Impl {
   void merge(double lidar_height_m, FrameStats& stats) {
     next.clear();
     next_age.clear();
+    next_hits.clear();
     if (!memory_on()) {
       remembered.clear();
       remembered_age.clear();
+      remembered_hits.clear();
       return;
     }
     memory_radius_m = blind_radius(lidar_height_m);
@@ -312,16 +326,33 @@ struct Pipeline::Impl {
       const Eigen::Vector2f q(static_cast<float>(origin_x_m + (row + 0.5) * res),
                               static_cast<float>(origin_y_m - (col + 0.5) * res));
       if (params.memory.keep_revolutions > 0 || in_zone(q, memory_radius_m)) {
+        seen_index[cell] = static_cast<std::int32_t>(next.size());
         next.push_back(q);
         next_age.push_back(0);
+        next_hits.push_back(1);
       }
     }
+    const std::size_t seen_count = next.size();
     const double inv_res = 1.0 / res;
     for (std::size_t i = 0; i < carried.size(); ++i) {
       const Eigen::Vector2f& q = carried[i];
-      if (!keeps(q, carried_age[i])) continue;  // out of the zone and too old: the scan alone decides there
       const int row = static_cast<int>(std::floor((q.x() - origin_x_m) * inv_res));
       const int col = static_cast<int>(std::floor((origin_y_m - q.y()) * inv_res));
+      // Seen again within a cell of where it is carried (the odometry's error between two revolutions): it counts
+      // one more sighting, and the cells seen now take its count.
+      bool again = false;
+      for (int dr = -1; dr <= 1; ++dr)
+        for (int dc = -1; dc <= 1; ++dc) {
+          const int r = row + dr, c = col + dc;
+          if (r < 0 || r >= rows || c < 0 || c >= cols) continue;
+          const std::int32_t k = seen_index[static_cast<std::size_t>(r) * cols + c];
+          if (k < 0) continue;
+          again = true;
+          next_hits[static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(
+              std::max<int>(next_hits[static_cast<std::size_t>(k)], std::min(255, carried_hits[i] + 1)));
+        }
+      if (again) carried_hits[i] = static_cast<std::uint8_t>(std::min(255, carried_hits[i] + 1));
+      if (!keeps(q, carried_age[i], carried_hits[i])) continue;  // too old, or never confirmed: the scan decides
       if (row < 0 || row >= rows || col < 0 || col >= cols) continue;
       const std::size_t cell = static_cast<std::size_t>(row) * cols + col;
       if (occupancy[cell]) continue;  // seen now, or already carried there
@@ -329,10 +360,17 @@ struct Pipeline::Impl {
       occupied.push_back(static_cast<std::uint32_t>(cell));
       next.push_back(q);
       next_age.push_back(carried_age[i]);
+      next_hits.push_back(carried_hits[i]);
       ++stats.remembered_cells;
+    }
+    for (std::size_t k = 0; k < seen_count; ++k) {
+      const int row = static_cast<int>(std::floor((next[k].x() - origin_x_m) * inv_res));
+      const int col = static_cast<int>(std::floor((origin_y_m - next[k].y()) * inv_res));
+      seen_index[static_cast<std::size_t>(row) * cols + col] = -1;
     }
     remembered.swap(next);
     remembered_age.swap(next_age);
+    remembered_hits.swap(next_hits);
   }
 
   void fill_empty(CostGrid& grid, FrameStats& stats, const char* reason) {
@@ -368,6 +406,7 @@ void Pipeline::reset() {
   impl_->frames_since_plane = kPlaneFallbackFrames + 1;
   impl_->remembered.clear();
   impl_->remembered_age.clear();
+  impl_->remembered_hits.clear();
   impl_->last_odometry = Odometry{};  // nothing carried into the next frame
 }
 
@@ -399,10 +438,12 @@ bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, 
     // The memory rides through a frame without a grid (in the zone of the last good one).
     m.remembered.clear();
     m.remembered_age.clear();
+    m.remembered_hits.clear();
     for (std::size_t i = 0; i < m.carried.size(); ++i)
-      if (m.keeps(m.carried[i], m.carried_age[i])) {
+      if (m.keeps(m.carried[i], m.carried_age[i], m.carried_hits[i])) {
         m.remembered.push_back(m.carried[i]);
         m.remembered_age.push_back(m.carried_age[i]);
+        m.remembered_hits.push_back(m.carried_hits[i]);
       }
     m.fill_empty(grid, stats, reason);
     ++m.bad_frames;
@@ -505,7 +546,9 @@ bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, 
   }
   // The local ground where one plane does not hold it (fast path, with a plane found this frame).
   const bool local = !paper && fit.found && p.ground.local.enabled;
-  if (local) m.local_ground.fit(m.points.data(), m.heights.data(), n, m.t_base_lidar.head<2>(), thr);
+  // The ground under the kart: the base frame's z = 0, as a height above the frame's plane.
+  const Eigen::Vector3f under_kart(plane.w(), plane.x(), plane.y());
+  if (local) m.local_ground.fit(m.points.data(), m.heights.data(), n, m.t_base_lidar.head<2>(), thr, &under_kart);
   stats.local_ground_bins = local ? m.local_ground.fitted_bins() : 0;
   std::size_t n_ground = 0, n_obstacle = 0;
   for (std::size_t j = 0; j < n; ++j) {

@@ -47,9 +47,11 @@ class FastGround {
 class LocalGround {
  public:
   explicit LocalGround(const LocalGroundParams& params);
-  /// Fits the bins; `h` holds each point's height above the frame's plane. Keeps the points' bins.
+  /// Fits the bins; `h` holds each point's height above the frame's plane. Keeps the points' bins. `under_kart`,
+  /// when given, is the ground the kart stands on (the base frame's z = 0) as a correction above the frame's plane:
+  /// the first zone may start from it instead of the plane.
   void fit(const Eigen::Vector3f* points_base, const float* h, std::size_t count, const Eigen::Vector2f& lidar_xy,
-           float threshold_m);
+           float threshold_m, const Eigen::Vector3f* under_kart = nullptr);
   /// The ground's height above the plane under point j of the last fit.
   float correction(std::size_t j, const Eigen::Vector3f& p) const {
     const Eigen::Vector3f& c = coef_[bin_[j]];
@@ -63,6 +65,9 @@ class LocalGround {
   std::vector<std::uint16_t> bin_;
   std::vector<Eigen::Vector3f> coef_;
   std::vector<std::vector<std::uint32_t>> members_;
+  /// Fits bin b from its inner neighbour's ground `prev`; false when the bin's candidates do not show the ground.
+  bool fit_bin(std::size_t b, const Eigen::Vector3f& prev, const Eigen::Vector3f* pts, const float* h, float thr,
+               Eigen::Vector3f& out);
   std::vector<float> scratch_;
   int fitted_ = 0;
 };

@@ -59,9 +59,9 @@ struct LocalGroundParams {
   double max_step_m = 0.15;
   /// Fewest candidates for a bin to be fitted (else it inherits its inner neighbour).
   int min_points = 40;
-  /// The slope prior: along a direction in which a bin's points spread less than half this, the inner neighbour's
-  /// slope holds (ridge regression), m.
-  double min_span_m = 2.0;
+  /// The slope prior's width: along a direction in which a bin's points spread less than half this, the inner
+  /// neighbour's slope holds (ridge regression), m.
+  double prior_width_m = 2.0;
   /// Largest change of slope from the inner neighbour (grade per grade): more is taken as an offset only.
   double max_slope_change = 0.15;
 };
@@ -213,6 +213,12 @@ struct MemoryParams {
   /// 20-30 m of driving): on the tuning tracks 10, 20 and 30 did alike on the kart family; 30 had the fewest runs
   /// off the track on the Formula Student family.
   int keep_revolutions = 30;
+  /// An obstacle seen in one revolution only (not again within a cell of where the odometry carries it) is kept
+  /// for at most this many revolutions, in the blind zone too: a ring's arc of ground taken for an obstacle on a
+  /// slope, a splash of rain, a return of dust seldom recurs at one place, a cone does as the kart comes nearer.
+  /// 0: every obstacle is kept as if confirmed. On the tuning sets 10 kept the Formula Student family (small cones
+  /// seen now and then: 14 of 20 with 10, 13 with 0, 9 with 5) and a 1 m dip (7 of 8; 5 of 8 with 0).
+  int confirm_revolutions = 10;
   /// Scan-to-map registration: before the carried obstacles are merged, they are aligned (a 2D rigid ICP) with
   /// the obstacles this revolution sees, so that the odometry's errors (a wrong wheel radius, a steering actuator
   /// off centre, noise) do not build up in the local map: a 1 deg steering offset at 10 m/s turns the carried map

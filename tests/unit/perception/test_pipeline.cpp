@@ -569,23 +569,25 @@ TEST(BlindZoneMemory, KeepsNothingOutsideTheZoneAndForgetsAfterAGap) {
 
 // --- local map ---
 
-TEST(LocalMap, AConeSeenOnceStaysWhereItIsForKeepRevolutionsThenGoes) {
-  PerceptionParams params = defaults_from_profile();
-  params.memory.keep_revolutions = 10;
+// A cone in view for the first `sightings` revolutions, then out of view (never in the blind zone), while the kart
+// turns left at 4 m/s, 0.16 rad/s (a 25 m radius: 0.4 m and 0.016 rad per revolution). Checks that the local map
+// holds it where it is for `kept` revolutions after it was last seen, and not after.
+void expect_cone_kept(int sightings, int kept, const PerceptionParams& params) {
   Pipeline pipe(params, kTBaseLidar);
   CostGrid grid;
   FrameStats stats;
-  // Turning left at 5 m/s, 0.2 rad/s (a 25 m radius): 0.5 m and 0.02 rad per revolution.
   Odometry odo;
   odo.known = true;
-  odo.speed_mps = 5.0;
-  odo.yaw_rate_radps = 0.2;
-  const Eigen::Vector2d cone(0.6 + 9.0, 1.0);  // in view at the first revolution only, never in the blind zone
-  SceneSpec with;
-  with.cones = {synthetic::fs_cone(cone.x(), cone.y())};
-  PointCloud cloud = synthetic::render(with).cloud_lidar;
-  cloud.seq = 1;
-  ASSERT_TRUE(pipe.process(cloud, odo, grid, stats)) << stats.reason;
+  odo.speed_mps = 4.0;
+  odo.yaw_rate_radps = 0.16;
+  const Eigen::Vector2d cone(0.6 + 10.0, 1.0);
+  // Where the cone is in the base frame after t seconds on the arc (the exact motion, not the pipeline's steps).
+  const auto cone_after = [&](double t) {
+    const double R = odo.speed_mps / odo.yaw_rate_radps, th = odo.yaw_rate_radps * t;
+    const Eigen::Vector2d base(R * std::sin(th), R * (1.0 - std::cos(th)));
+    const Eigen::Vector2d d = cone - base;
+    return Eigen::Vector2d(std::cos(th) * d.x() + std::sin(th) * d.y(), -std::sin(th) * d.x() + std::cos(th) * d.y());
+  };
   const auto occupied_near = [&](Eigen::Vector2d p) {
     int n = 0;
     for (double dx = -0.2; dx <= 0.2001; dx += 0.1)
@@ -595,29 +597,46 @@ TEST(LocalMap, AConeSeenOnceStaysWhereItIsForKeepRevolutionsThenGoes) {
       }
     return n;
   };
-  ASSERT_GT(occupied_near(cone), 0);
-  // Where the cone is in the base frame after t seconds on the arc (the exact motion, not the pipeline's steps).
-  const auto cone_after = [&](double t) {
-    const double R = odo.speed_mps / odo.yaw_rate_radps, th = odo.yaw_rate_radps * t;
-    const Eigen::Vector2d base(R * std::sin(th), R * (1.0 - std::cos(th)));
-    const Eigen::Vector2d d = cone - base;
-    return Eigen::Vector2d(std::cos(th) * d.x() + std::sin(th) * d.y(), -std::sin(th) * d.x() + std::cos(th) * d.y());
-  };
-  SceneSpec empty;
-  for (std::uint32_t seq = 2; seq <= 13; ++seq) {
-    cloud = synthetic::render(empty).cloud_lidar;
+  for (std::uint32_t seq = 1; seq <= static_cast<std::uint32_t>(sightings + kept + 3); ++seq) {
+    const Eigen::Vector2d at = cone_after(0.1 * (seq - 1));
+    // Near the blind zone the memory keeps what it confirmed for as long as it is there: out of this test.
+    ASSERT_GT((at - Eigen::Vector2d(0.6, 0.0)).norm(), 3.0) << "revolution " << seq << ": the cone comes too near";
+    SceneSpec scene;
+    if (seq <= static_cast<std::uint32_t>(sightings)) scene.cones = {synthetic::fs_cone(at.x(), at.y())};
+    PointCloud cloud = synthetic::render(scene).cloud_lidar;
     cloud.seq = seq;
     pipe.process(cloud, odo, grid, stats);
-    const Eigen::Vector2d expected = cone_after(0.1 * (seq - 1));
-    const int age = static_cast<int>(seq) - 1;
-    if (age <= params.memory.keep_revolutions) {
-      EXPECT_GT(occupied_near(expected), 0) << "revolution " << seq << ": not within 0.2 m of (" << expected.x()
-                                            << ", " << expected.y() << ")";
+    const int age = static_cast<int>(seq) - sightings;  // revolutions since it was last seen
+    if (age <= 0) {
+      ASSERT_GT(occupied_near(at), 0) << "revolution " << seq << ": the cone in view is not in the grid";
+    } else if (age <= kept) {
+      EXPECT_GT(occupied_near(at), 0) << "revolution " << seq << ": not within 0.2 m of (" << at.x() << ", " << at.y()
+                                      << ")";
       EXPECT_GT(stats.remembered_cells, 0u);
     } else {
-      EXPECT_EQ(occupied_near(expected), 0) << "revolution " << seq << ": kept longer than keep_revolutions";
+      EXPECT_EQ(occupied_near(at), 0) << "revolution " << seq << ": kept " << age << " revolutions, " << kept
+                                      << " expected";
     }
   }
+}
+
+TEST(LocalMap, AConeSeenTwiceStaysWhereItIsForKeepRevolutionsThenGoes) {
+  PerceptionParams params = defaults_from_profile();
+  params.memory.keep_revolutions = 10;
+  params.memory.confirm_revolutions = 3;
+  expect_cone_kept(2, params.memory.keep_revolutions, params);
+  expect_cone_kept(3, params.memory.keep_revolutions, params);
+}
+
+TEST(LocalMap, AConeSeenOnceStaysForConfirmRevolutionsOnly) {
+  // A return seen in one revolution (a splash, a ring's arc of ground on a slope) does not stay for the local map's
+  // 3 s; without confirmation (0) it does.
+  PerceptionParams params = defaults_from_profile();
+  params.memory.keep_revolutions = 10;
+  params.memory.confirm_revolutions = 3;
+  expect_cone_kept(1, 3, params);
+  params.memory.confirm_revolutions = 0;
+  expect_cone_kept(1, params.memory.keep_revolutions, params);
 }
 
 // The kart drives straight at 10 m/s between two rows of cones 5 m apart along x, while its odometry says 5 %
@@ -827,4 +846,5 @@ TEST(Isolation, ParticlesNearTheLidarStayOutOfTheGridAndTheConesStay) {
 }
 
 }  // namespace
+
 }  // namespace kart::perception
