@@ -20,7 +20,7 @@ LocalGround::LocalGround(const LocalGroundParams& params) : params_(params) {
 bool LocalGround::fit_bin(std::size_t b, const Eigen::Vector3f& prev, const Eigen::Vector3f* pts, const float* h,
                           float thr, Eigen::Vector3f& out) {
   const float band = static_cast<float>(params_.band_m);
-  auto at = [&](const Eigen::Vector3f& c, std::uint32_t j) { return c.x() + c.y() * pts[j].x() + c.z() * pts[j].y(); };
+  auto at = [&](const Eigen::Vector3f& c, std::uint32_t j) { return height(c, pts[j]); };
   // Residuals of the candidates against the inner neighbour; their lower quartile is where this bin's ground lies.
   scratch_.clear();
   for (std::uint32_t j : members_[b]) {
@@ -111,7 +111,7 @@ void LocalGround::fit(const Eigen::Vector3f* pts, const float* h, std::size_t n,
           auto inliers = [&](const Eigen::Vector3f& c) {
             std::size_t k = 0;
             for (std::uint32_t j : members_[b])
-              k += std::abs(h[j] - (c.x() + c.y() * pts[j].x() + c.z() * pts[j].y())) <= thr;
+              k += std::abs(h[j] - height(c, pts[j])) <= thr;
             return k;
           };
           const std::size_t on_plane = inliers(tangent), on_base = inliers(*under_kart);

@@ -332,7 +332,7 @@ struct Pipeline::Impl {
         next_hits.push_back(1);
       }
     }
-    const std::size_t seen_count = next.size();
+    const std::size_t seen_cells = occupied.size();  // the scan's own cells; the carried ones are appended below
     const double inv_res = 1.0 / res;
     for (std::size_t i = 0; i < carried.size(); ++i) {
       const Eigen::Vector2f& q = carried[i];
@@ -363,11 +363,7 @@ struct Pipeline::Impl {
       next_hits.push_back(carried_hits[i]);
       ++stats.remembered_cells;
     }
-    for (std::size_t k = 0; k < seen_count; ++k) {
-      const int row = static_cast<int>(std::floor((next[k].x() - origin_x_m) * inv_res));
-      const int col = static_cast<int>(std::floor((origin_y_m - next[k].y()) * inv_res));
-      seen_index[static_cast<std::size_t>(row) * cols + col] = -1;
-    }
+    for (std::size_t k = 0; k < seen_cells; ++k) seen_index[occupied[k]] = -1;
     remembered.swap(next);
     remembered_age.swap(next_age);
     remembered_hits.swap(next_hits);

@@ -53,10 +53,7 @@ class LocalGround {
   void fit(const Eigen::Vector3f* points_base, const float* h, std::size_t count, const Eigen::Vector2f& lidar_xy,
            float threshold_m, const Eigen::Vector3f* under_kart = nullptr);
   /// The ground's height above the plane under point j of the last fit.
-  float correction(std::size_t j, const Eigen::Vector3f& p) const {
-    const Eigen::Vector3f& c = coef_[bin_[j]];
-    return c.x() + c.y() * p.x() + c.z() * p.y();
-  }
+  float correction(std::size_t j, const Eigen::Vector3f& p) const { return height(coef_[bin_[j]], p); }
   /// Bins whose correction was fitted (not inherited) in the last fit.
   int fitted_bins() const { return fitted_; }
 
@@ -65,6 +62,8 @@ class LocalGround {
   std::vector<std::uint16_t> bin_;
   std::vector<Eigen::Vector3f> coef_;
   std::vector<std::vector<std::uint32_t>> members_;
+  /// A correction's height under point p: c = (height at the base origin, slope along x, slope along y).
+  static float height(const Eigen::Vector3f& c, const Eigen::Vector3f& p) { return c.x() + c.y() * p.x() + c.z() * p.y(); }
   /// Fits bin b from its inner neighbour's ground `prev`; false when the bin's candidates do not show the ground.
   bool fit_bin(std::size_t b, const Eigen::Vector3f& prev, const Eigen::Vector3f* pts, const float* h, float thr,
                Eigen::Vector3f& out);
