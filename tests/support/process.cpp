@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <sstream>
 #include <stdexcept>
 
 namespace kart::test {
@@ -220,6 +221,23 @@ std::string data_dir() {
 #endif
   return (!d.empty() && fs::is_directory(d)) ? d : "";
 }
+std::string log_digest(const std::string& log, std::size_t tail) {
+  std::vector<std::string> lines;
+  std::istringstream in(log);
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  std::string out = "warnings and errors:\n";
+  const std::size_t tail_from = lines.size() > tail ? lines.size() - tail : 0;
+  for (std::size_t i = 0; i < tail_from; ++i) {
+    const auto& l = lines[i];
+    if (l.find(" WARN ") != std::string::npos || l.find(" ERROR ") != std::string::npos ||
+        l.find("kart up:") != std::string::npos || l.find("Error]") != std::string::npos)
+      out += l + "\n";
+  }
+  out += "last " + std::to_string(lines.size() - tail_from) + " lines:\n";
+  for (std::size_t i = tail_from; i < lines.size(); ++i) out += lines[i] + "\n";
+  return out;
+}
+
 std::string temp_dir(const std::string& name) {
   namespace fs = std::filesystem;
   const fs::path p = fs::temp_directory_path() / ("kart-test-" + name + "-" + std::to_string(::getpid()));

@@ -71,6 +71,10 @@ struct RunResult {
 };
 RunResult run(std::vector<std::string> argv, std::chrono::milliseconds timeout, std::vector<std::string> env = {});
 
+/// A participant log cut down for a failure message: every warning, error and `kart up:` line, then the last
+/// `tail` lines. A failure message keeps what says where a run broke even when the whole log would be cut.
+std::string log_digest(const std::string& log, std::size_t tail = 20);
+
 /// The kart program under test (env KART_BIN) and the profiles folder (env KART_PROFILES).
 std::string kart_bin();
 std::string profiles_dir();

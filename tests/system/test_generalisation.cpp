@@ -62,7 +62,8 @@ Tally drive_family(const std::string& prefix) {
     const bool good = completed && hits == 0 && !off;
     // The exit code says the same as the report: 0 for a clean lap only.
     EXPECT_EQ(r.exit_code == 0, good) << track << ": exit " << r.exit_code << " for " << result << ", " << hits
-                                      << " cone hits, off track " << off;
+                                      << " cone hits, off track " << off << "\n"
+                                      << kart::test::log_digest(r.err);
     const auto fractions = kart::test::json_numbers(report, "limit_fractions");
     const double fraction = fractions.empty() ? 0.0 : fractions.front();
     t.clean += good ? 1 : 0;

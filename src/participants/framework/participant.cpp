@@ -19,6 +19,11 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <mutex>
+#include <map>
+#include <condition_variable>
+#include <thread>
+#include <set>
 
 #include "kart/common/log.hpp"
 
@@ -148,6 +153,111 @@ std::string describe_transports(const eprosima::fastdds::dds::DomainParticipantQ
   if (qos.transport().use_builtin_transports) os << (first ? "" : " + ") << "built-in transports";
   return os.str();
 }
+// What a participant learns of the others: who joined and left, and with a secure profile whether each one passed
+// authentication. A remote participant that fails its handshake is never matched, so its topics stay silent; these
+// lines are the only place that says so. Fast DDS 2.9 can also leave a handshake between two participants that
+// start together unfinished for good (neither side reports success or failure; seen here in about 1 of 15 secure
+// starts of the whole stack): a secure participant says so once when a discovered participant is still not
+// authenticated after kStuckHandshake.
+class ParticipantEvents final : public eprosima::fastdds::dds::DomainParticipantListener {
+ public:
+  static constexpr std::chrono::seconds kStuckHandshake{5};
+
+  ParticipantEvents(std::string self, bool secure) : self_(std::move(self)) {
+    if (secure) watcher_ = std::thread([this] { watch(); });
+  }
+  ~ParticipantEvents() override {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    if (watcher_.joinable()) watcher_.join();
+  }
+
+  void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using S = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+    const std::string name = info.info.m_participantName.to_string();
+    const std::string guid = prefix_of(info.info.m_guid.guidPrefix);
+    switch (info.status) {
+      case S::DISCOVERED_PARTICIPANT: {
+        KART_LOG_INFO(kLog, "%s: participant '%s' (%s) discovered", self_.c_str(), name.c_str(), guid.c_str());
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!authenticated_.count(guid)) pending_.emplace(guid, Pending{name, std::chrono::steady_clock::now()});
+        break;
+      }
+      case S::REMOVED_PARTICIPANT:
+        KART_LOG_INFO(kLog, "%s: participant '%s' (%s) left", self_.c_str(), name.c_str(), guid.c_str());
+        forget(guid);
+        break;
+      case S::DROPPED_PARTICIPANT:
+        KART_LOG_WARN(kLog, "%s: participant '%s' (%s) dropped: its lease expired", self_.c_str(), name.c_str(),
+                      guid.c_str());
+        forget(guid);
+        break;
+      default:
+        break;
+    }
+  }
+
+  void onParticipantAuthentication(eprosima::fastdds::dds::DomainParticipant*,
+                                   eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    const std::string guid = prefix_of(info.guid.guidPrefix);
+    if (info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT) {
+      KART_LOG_INFO(kLog, "%s: participant %s authenticated", self_.c_str(), guid.c_str());
+      std::lock_guard<std::mutex> lock(mutex_);
+      pending_.erase(guid);
+      authenticated_.insert(guid);
+    } else {
+      KART_LOG_WARN(kLog, "%s: participant %s failed authentication: nothing will be matched with it", self_.c_str(),
+                    guid.c_str());
+      forget(guid);
+    }
+  }
+
+ private:
+  struct Pending {
+    std::string name;
+    std::chrono::steady_clock::time_point since;
+    bool reported = false;
+  };
+
+  static std::string prefix_of(const eprosima::fastrtps::rtps::GuidPrefix_t& p) {
+    std::ostringstream os;
+    os << p;
+    return os.str();
+  }
+  void forget(const std::string& guid) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pending_.erase(guid);
+    authenticated_.erase(guid);
+  }
+  void watch() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!cv_.wait_for(lock, std::chrono::seconds(1), [this] { return stop_; })) {
+      const auto now = std::chrono::steady_clock::now();
+      for (auto& [guid, p] : pending_) {
+        if (p.reported || now - p.since < kStuckHandshake) continue;
+        p.reported = true;
+        KART_LOG_WARN(kLog,
+                      "%s: security handshake with participant '%s' (%s) unfinished after %lld s: nothing is matched "
+                      "with it until it finishes (Fast DDS 2.9 can leave a handshake between participants that "
+                      "start together stuck for good)",
+                      self_.c_str(), p.name.c_str(), guid.c_str(), static_cast<long long>(kStuckHandshake.count()));
+      }
+    }
+  }
+
+  std::string self_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::map<std::string, Pending> pending_;
+  std::set<std::string> authenticated_;
+  std::thread watcher_;
+};
+
 }  // namespace
 
 int domain_of(const DdsOptions& options) { return resolve_domain(options); }
@@ -281,7 +391,10 @@ Participant::Participant(const DdsOptions& options, const std::string& name) : n
                    "') has no security properties: use profiles/dds/secure_single_host.xml");
   if (secure) check_security_files(qos, identity);
   const int domain = resolve_domain(options);
-  participant_ = factory->create_participant(domain, qos);
+  events_ = std::make_unique<ParticipantEvents>(name, secure);
+  // No status bits: the readers and writers have listeners of their own; discovery and authentication reach this
+  // listener whatever the mask.
+  participant_ = factory->create_participant(domain, qos, events_.get(), eprosima::fastdds::dds::StatusMask::none());
   if (!participant_ && secure)
     throw DdsError("could not create the secure DDS participant (identity '" + identity + "', profile '" +
                    options.participant_profile + "' in " + file +

@@ -7,6 +7,7 @@
 // Placeholders @KART_...@ in the file are filled in before Fast DDS reads it (see expand_placeholders).
 #include <CLI/CLI.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -131,9 +132,44 @@ class Writer {
 template <typename T>
 using SampleCallback = std::function<void(const T& sample, const eprosima::fastdds::dds::SampleInfo& info)>;
 
-/// Typed DataReader handle. Owned by its Participant; must not outlive it.
+namespace detail {
+/// Lets a reader's callback run only while its handle lives. Fast DDS may be inside a callback on its own thread
+/// when a participant returns from its run function; the callback uses what the participant declared before the
+/// handle (its state, its writers' samples), which is destroyed right after the handle. Closing the gate waits for
+/// the callback in progress and turns later ones away.
+struct CallbackGate {
+  std::mutex mutex;
+  bool open = true;
+};
+}  // namespace detail
+
+/// Typed DataReader handle. The reader itself belongs to its Participant and must not outlive it; the handle owns
+/// the right of the callback to run: once the handle is destroyed (or closed), the callback never runs again.
 class ReaderHandle {
  public:
+  ReaderHandle() = default;
+  ReaderHandle(ReaderHandle&& o) noexcept { *this = std::move(o); }
+  ReaderHandle& operator=(ReaderHandle&& o) noexcept {
+    if (this != &o) {
+      close();
+      reader_ = o.reader_;
+      matched_ = std::move(o.matched_);
+      lost_ = std::move(o.lost_);
+      gate_ = std::move(o.gate_);
+      o.reader_ = nullptr;
+    }
+    return *this;
+  }
+  ReaderHandle(const ReaderHandle&) = delete;
+  ReaderHandle& operator=(const ReaderHandle&) = delete;
+  ~ReaderHandle() { close(); }
+  /// Waits for a callback in progress to return; no callback runs after this. Samples that arrive later stay in
+  /// the reader until the participant deletes it.
+  void close() {
+    if (!gate_) return;
+    std::lock_guard<std::mutex> lock(gate_->mutex);
+    gate_->open = false;
+  }
   explicit operator bool() const { return reader_ != nullptr; }
   int matched() const { return matched_ ? matched_->load() : 0; }
   bool wait_for_matched(int n, std::chrono::milliseconds timeout) const;
@@ -146,6 +182,7 @@ class ReaderHandle {
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   std::shared_ptr<std::atomic<int>> matched_;
   std::shared_ptr<std::atomic<std::uint64_t>> lost_;
+  std::shared_ptr<detail::CallbackGate> gate_;
 };
 
 class Participant {
@@ -180,6 +217,8 @@ class Participant {
   eprosima::fastdds::dds::DataReader* create_reader(eprosima::fastdds::dds::Topic* topic, const std::string& profile,
                                                     std::unique_ptr<eprosima::fastdds::dds::DataReaderListener> l);
 
+  // Logs other participants joining, leaving and (secure profiles) passing or failing authentication.
+  std::unique_ptr<eprosima::fastdds::dds::DomainParticipantListener> events_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
@@ -209,6 +248,7 @@ class ReaderListenerBase : public eprosima::fastdds::dds::DataReaderListener {
                                     const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& status) override;
   std::shared_ptr<std::atomic<int>> matched = std::make_shared<std::atomic<int>>(0);
   std::shared_ptr<std::atomic<std::uint64_t>> lost = std::make_shared<std::atomic<std::uint64_t>>(0);
+  std::shared_ptr<CallbackGate> gate = std::make_shared<CallbackGate>();
 
  protected:
   std::string topic_;
@@ -222,6 +262,8 @@ class ReaderListener final : public ReaderListenerBase {
     if (prepare) prepare(sample_);
   }
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+    std::lock_guard<std::mutex> lock(gate->mutex);
+    if (!gate->open) return;
     eprosima::fastdds::dds::SampleInfo info;
     for (;;) {
       const auto rc = reader->take_next_sample(&sample_, &info);
@@ -265,6 +307,7 @@ ReaderHandle Participant::make_reader(const std::string& topic, const std::strin
   ReaderHandle r;
   r.matched_ = listener->matched;
   r.lost_ = listener->lost;
+  r.gate_ = listener->gate;
   r.reader_ = create_reader(topic_for(topic, type_name, type), profile, std::move(listener));
   return r;
 }

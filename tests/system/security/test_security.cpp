@@ -21,6 +21,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <thread>
@@ -218,8 +219,24 @@ void expect_all_braking(const std::vector<FakeKart::Frame>& frames) {
   EXPECT_EQ(moving, 0) << moving << " of " << frames.size() << " frames did not command a braked standstill";
 }
 
-TEST_F(Security, SecureLockstepRunDrivesAndPlainParticipantsSeeNothing) {
-  const std::string out = kart::test::temp_dir("secure-lap");
+// One secure lockstep run of the whole stack on domain 70, watched by a plain participant and by the operator's
+// secure tools identity; what each printed and the run's report.
+struct SecureLap {
+  std::optional<int> code;
+  std::string up_log, tools_log;
+  std::vector<std::string> tools_out, plain_out;
+  std::string report;
+  bool plain_stopped = false, tools_stopped = false;
+  // Fast DDS 2.9 left a security handshake between two participants unfinished (each secure participant says so
+  // after 5 s, see participant.cpp); the pair then never matches.
+  bool handshake_stuck() const {
+    const char* what = "security handshake with participant";
+    return up_log.find(what) != std::string::npos || tools_log.find(what) != std::string::npos;
+  }
+};
+
+SecureLap secure_lap(const std::string& dir, const std::string& out) {
+  SecureLap lap;
   // Watching the commands for the whole run: a participant without security on the same domain, and the
   // operator's secure tools identity. Both run until stopped (--count 0).
   kart::test::Process plain(
@@ -227,40 +244,67 @@ TEST_F(Security, SecureLockstepRunDrivesAndPlainParticipantsSeeNothing) {
       kPlainEnv);
   kart::test::Process tools(
       concat({kart::test::kart_bin(), "topic", "echo", "rt/kart/cmd", "--count", "0", "--timeout-s", "300"},
-             secure_args(dir(), 70)));
-  ASSERT_TRUE(plain.wait_for_stderr("kart_topic_echo: profile", 30s)) << plain.err_text();
-  ASSERT_TRUE(tools.wait_for_stderr("security: identity 'tools'", 30s)) << tools.err_text();
+             secure_args(dir, 70)));
+  EXPECT_TRUE(plain.wait_for_stderr("kart_topic_echo: profile", 30s)) << plain.err_text();
+  EXPECT_TRUE(tools.wait_for_stderr("security: identity 'tools'", 30s)) << tools.err_text();
+  std::filesystem::remove(out + "/report.json");
   kart::test::Process up(concat({kart::test::kart_bin(), "up", "--sim", "--lockstep", "--report", out + "/report.json",
                                  "--sim-arg=--max-sim-time-s=15", "--timeout-s", "300"},
-                                secure_args(dir(), 70)));
-  const auto code = up.wait(300s);
-  ASSERT_TRUE(code.has_value()) << up.err_text();
-  EXPECT_EQ(*code, 4) << "the run should end at its simulated-time limit\n" << up.err_text();
-  // Every participant came up secure, each with its own identity.
-  for (const char* id : {"driver", "perception", "planner", "sim"})
-    EXPECT_NE(up.err_text().find(std::string("security: identity '") + id + "' (builtin.PKI-DH"), std::string::npos)
-        << id << "\n"
-        << up.err_text();
+                                secure_args(dir, 70)));
+  lap.code = up.wait(300s);
+  lap.up_log = up.err_text();
   plain.signal(SIGINT);
   tools.signal(SIGINT);
-  EXPECT_TRUE(plain.wait(20s).has_value());
-  EXPECT_TRUE(tools.wait(20s).has_value());
+  lap.plain_stopped = plain.wait(20s).has_value();
+  lap.tools_stopped = tools.wait(20s).has_value();
+  lap.tools_log = tools.err_text();
+  lap.tools_out = tools.out_lines();
+  lap.plain_out = plain.out_lines();
+  lap.report = kart::test::read_file(out + "/report.json");
+  return lap;
+}
+
+TEST_F(Security, SecureLockstepRunDrivesAndPlainParticipantsSeeNothing) {
+  const std::string out = kart::test::temp_dir("secure-lap");
+  SecureLap lap = secure_lap(dir(), out);
+  const auto received = [](const SecureLap& l) {
+    return std::count_if(l.tools_out.begin(), l.tools_out.end(),
+                         [](const std::string& x) { return x.find("\"event\":\"received\"") != std::string::npos; });
+  };
+  if (lap.handshake_stuck() &&
+      (kart::test::json_number(lap.report, "distance_m").value_or(0.0) <= 30.0 || received(lap) < 100)) {
+    // The one retry, only for the middleware's stuck handshake, and said: any other failure fails at once.
+    std::printf("a security handshake stayed unfinished (Fast DDS 2.9; see docs/known-limits.md), so the run did not "
+                "drive or was not seen; running it once more:\n%s\n",
+                kart::test::log_digest(lap.up_log, 0).c_str());
+    lap = secure_lap(dir(), out);
+  }
+  ASSERT_TRUE(lap.code.has_value()) << lap.up_log;
+  EXPECT_EQ(*lap.code, 4) << "the run should end at its simulated-time limit\n" << kart::test::log_digest(lap.up_log);
+  // Every participant came up secure, each with its own identity.
+  for (const char* id : {"driver", "perception", "planner", "sim"})
+    EXPECT_NE(lap.up_log.find(std::string("security: identity '") + id + "' (builtin.PKI-DH"), std::string::npos)
+        << id << "\n"
+        << lap.up_log;
+  EXPECT_TRUE(lap.plain_stopped);
+  EXPECT_TRUE(lap.tools_stopped);
   const auto count = [](const std::vector<std::string>& lines, const std::string& what) {
     return std::count_if(lines.begin(), lines.end(),
                          [&](const std::string& l) { return l.find(what) != std::string::npos; });
   };
   // The secure tools identity matched the planner's writer and saw the commands of the run...
-  EXPECT_EQ(count(tools.out_lines(), "\"event\":\"matched\""), 1) << tools.err_text();
-  EXPECT_GE(count(tools.out_lines(), "\"event\":\"received\""), 100) << tools.err_text();
+  EXPECT_EQ(count(lap.tools_out, "\"event\":\"matched\""), 1) << lap.tools_log;
+  EXPECT_GE(count(lap.tools_out, "\"event\":\"received\""), 100) << lap.tools_log;
   // ...the plain participant did not even discover it.
-  EXPECT_EQ(count(plain.out_lines(), "\"event\""), 0) << "a participant without security saw the commands";
-  const std::string report = kart::test::read_file(out + "/report.json");
+  EXPECT_EQ(count(lap.plain_out, "\"event\""), 0) << "a participant without security saw the commands";
+  const std::string& report = lap.report;
   EXPECT_GE(number(report, "frames"), 140) << "15 s at 10 Hz, every revolution answered by a command frame";
   EXPECT_LE(number(report, "frames_dropped"), 2);
   EXPECT_EQ(number(report, "cone_hits"), 0) << report;
   // When the kart did not move, what every participant said (the driver's counters of commands received and
   // rejected, the watchdog's state, the matches each one saw) is what tells where the chain broke.
-  EXPECT_GT(number(report, "distance_m"), 30.0) << report << "\nkart up's log:\n" << up.err_text();
+  EXPECT_GT(number(report, "distance_m"), 30.0) << kart::test::log_digest(lap.up_log, 60) << "\nthe report:\n"
+                                                << report;
   std::printf("secure lockstep report:\n%s\n", report.c_str());
 }
 
