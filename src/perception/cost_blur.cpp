@@ -77,6 +77,8 @@ struct CostBlur::Impl {
   std::array<Cone, kMaxCones> grid_cones{};
   std::array<std::array<int, 2>, kMaxCones> nearest{};
   std::array<std::array<int, 2>, kMaxCones> pair{};
+  std::array<double, kMaxCones> pair_score{};
+  std::array<int, kMaxCones> loose_end_link{};
   std::vector<std::uint32_t> linked_cells;
   std::vector<float> linked_weights;
   /// Links of the boundary-pair rule alone (row0, col0, row1, col1 in cells): drawn on the cost after the blur.
@@ -259,6 +261,7 @@ int CostBlur::Impl::add_links(const cv::Mat& occ8, const std::vector<std::uint32
   const double pair_cos = std::cos(params.link_pair_min_angle_deg * kTwoPi / 360.0);
   for (int i = 0; i < n; ++i) {
     pair[i] = {-1, -1};
+    pair_score[i] = 1e18;
     if (pair_cells <= 0.0) continue;
     // Candidates: the cones within reach (a boundary cone has a handful).
     constexpr int kMaxCandidates = 16;
@@ -287,11 +290,23 @@ int CostBlur::Impl::add_links(const cv::Mat& occ8, const std::vector<std::uint32
         best = score;
         pair[i] = {cand[a], cand[b]};
       }
+    pair_score[i] = best;
   }
   const auto picks = [&](int i, int j) { return pair[i][0] == j || pair[i][1] == j; };
+  // A cone without a pair is the last of its boundary in view: it continues one boundary only. Two cones that
+  // picked it lie less than link_pair_min_angle_deg apart as seen from it (or it would have paired them), so they
+  // cannot both be its boundary neighbours; at the far end of the view they are typically its own predecessor and
+  // the last cone of the other side, whose link would close the corridor. It keeps the one whose own pair is the
+  // straightest (lowest score).
+  for (int j = 0; j < n; ++j) loose_end_link[j] = -1;
+  for (int i = 0; i < n; ++i)
+    for (const int j : pair[i])
+      if (j >= 0 && pair[j][0] < 0 &&
+          (loose_end_link[j] < 0 || pair_score[i] < pair_score[loose_end_link[j]]))
+        loose_end_link[j] = i;
   const auto pair_link = [&](int i, int j) {
-    // i picked j, and j picked i or has no pair (the last cone of a boundary in view).
-    return picks(i, j) && (picks(j, i) || pair[j][0] < 0);
+    // i picked j, and j picked i, or j has no pair and i is the cone it continues.
+    return picks(i, j) && (picks(j, i) || (pair[j][0] < 0 && loose_end_link[j] == i));
   };
   const double max_cells = max_link_m / resolution_m;
   int links = 0;

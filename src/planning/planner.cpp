@@ -338,7 +338,14 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   // Up to the pursuit's lookahead the kart drives the pursuit's arc, not the path's first metres.
   limits.near_arc_m = d.lookahead_m;
   limits.near_curvature_1pm = d.curvature_1pm;
-  if (blocked) limits.stop_by_arc_m = d.blocked_arc_m - front_m - params_.safety.stop_margin_m;
+  // Before a blocked cell the kart plans to stand still resume_margin_m shorter than the dead-end stop allows, so
+  // that a frame stays clear while it slows for a block it has seen: its measured speed trails the command by the
+  // controller's lag, and without the margin every frame of slowing for a wall ahead (the far side of a corner
+  // whose continuation is not seen yet) ended just inside the stopping distance, in a dead-end stop and 0.3 s of
+  // braking before it could drive again. Only a block that comes closer than planned stops it.
+  if (blocked)
+    limits.stop_by_arc_m =
+        d.blocked_arc_m - front_m - params_.safety.stop_margin_m - params_.safety.resume_margin_m;
   // Fast mode never outruns what it sees: it can always stop its front short of the end of the seen path, by the
   // same rule as before a blocked cell, so a wall that comes into view at the horizon is no emergency.
   if (params_.speed.mode == control::SpeedMode::fast && params_.speed.brake_for_horizon && usable > 0)

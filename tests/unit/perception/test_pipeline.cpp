@@ -447,6 +447,43 @@ TEST(ConeLinks, BoundariesFiveMetresApartAreClosedAndNeverJoinedAcross) {
   }
 }
 
+TEST(ConeLinks, TheLastConesOfTheTwoBoundariesInViewAreNotJoinedAcross) {
+  // The far end of a 3.5 m Formula Student corridor: cones 4.5 m apart, the right boundary one stagger (3 m)
+  // further than the left. The left boundary's last cone sees its predecessor behind it and the right boundary's
+  // last cone ahead across the track, 130 deg apart: a boundary pair by angle. The right boundary's last cone has
+  // no pair of its own, so before it kept a single picker the link across closed the corridor's end (a dead end
+  // the planner stopped for on every other corner of such a track). Each boundary's own gaps stay closed.
+  const double half = 1.75;
+  std::vector<int> across[2];
+  int least_left = 100, least_right = 100;
+  for (bool pairs : {false, true}) {
+    PerceptionParams params = defaults_from_profile();
+    if (!pairs) params.blur.link_pair_max_m = 0.0;
+    Pipeline pipe(params, kTBaseLidar);
+    CostGrid grid;
+    FrameStats stats;
+    SceneSpec s;
+    for (double x : {1.0, 5.5, 10.0}) s.cones.push_back(synthetic::fs_cone(x, half));
+    for (double x : {4.0, 8.5, 13.0}) s.cones.push_back(synthetic::fs_cone(x, -half));
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      s.seed = seed;
+      ASSERT_TRUE(pipe.process(synthetic::render(s).cloud_lidar, grid, stats)) << stats.reason;
+    }
+    // The middle third of the segment from the left's last cone (10, 1.75) to the right's (13, -1.75).
+    for (double t = 1.0 / 3.0; t <= 2.0 / 3.0 + 1e-9; t += 1.0 / 30.0)
+      across[pairs].push_back(grid.at(grid.row_of(10.0 + 3.0 * t), grid.col_of(half - 2.0 * half * t)));
+    if (pairs) {
+      for (double x = 5.5; x <= 10.0; x += 0.1) least_left = std::min(least_left, max_cost_near(grid, x, half, 0.2));
+      for (double x = 8.5; x <= 13.0; x += 0.1)
+        least_right = std::min(least_right, max_cost_near(grid, x, -half, 0.2));
+    }
+  }
+  for (std::size_t k = 0; k < across[0].size(); ++k)
+    EXPECT_LE(across[1][k], across[0][k] + 1) << "a link joins the two boundaries' last cones, point " << k;
+  EXPECT_GE(least_left, 80) << "the left boundary's last gap is open";
+  EXPECT_GE(least_right, 80) << "the right boundary's last gap is open";
+}
+
 // --- blind-zone memory ---
 
 // A kart braking to a stop before a wall of Formula Student cones (0.325 m) 0.8 m apart across a 5 m corridor: the
