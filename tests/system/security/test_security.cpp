@@ -266,13 +266,13 @@ SecureLap secure_lap(const std::string& dir, const std::string& out) {
 
 TEST_F(Security, SecureLockstepRunDrivesAndPlainParticipantsSeeNothing) {
   const std::string out = kart::test::temp_dir("secure-lap");
-  SecureLap lap = secure_lap(dir(), out);
-  const auto received = [](const SecureLap& l) {
-    return std::count_if(l.tools_out.begin(), l.tools_out.end(),
-                         [](const std::string& x) { return x.find("\"event\":\"received\"") != std::string::npos; });
+  const auto count = [](const std::vector<std::string>& lines, const std::string& what) {
+    return std::count_if(lines.begin(), lines.end(),
+                         [&](const std::string& l) { return l.find(what) != std::string::npos; });
   };
-  if (lap.handshake_stuck() &&
-      (kart::test::json_number(lap.report, "distance_m").value_or(0.0) <= 30.0 || received(lap) < 100)) {
+  SecureLap lap = secure_lap(dir(), out);
+  if (lap.handshake_stuck() && (kart::test::json_number(lap.report, "distance_m").value_or(0.0) <= 30.0 ||
+                                count(lap.tools_out, "\"event\":\"received\"") < 100)) {
     // The one retry, only for the middleware's stuck handshake, and said: any other failure fails at once.
     std::printf("a security handshake stayed unfinished (Fast DDS 2.9; see docs/known-limits.md), so the run did not "
                 "drive or was not seen; running it once more:\n%s\n",
@@ -288,10 +288,6 @@ TEST_F(Security, SecureLockstepRunDrivesAndPlainParticipantsSeeNothing) {
         << lap.up_log;
   EXPECT_TRUE(lap.plain_stopped);
   EXPECT_TRUE(lap.tools_stopped);
-  const auto count = [](const std::vector<std::string>& lines, const std::string& what) {
-    return std::count_if(lines.begin(), lines.end(),
-                         [&](const std::string& l) { return l.find(what) != std::string::npos; });
-  };
   // The secure tools identity matched the planner's writer and saw the commands of the run...
   EXPECT_EQ(count(lap.tools_out, "\"event\":\"matched\""), 1) << lap.tools_log;
   EXPECT_GE(count(lap.tools_out, "\"event\":\"received\""), 100) << lap.tools_log;

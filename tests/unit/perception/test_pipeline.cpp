@@ -405,6 +405,24 @@ TEST(ConeLinks, AWallAcrossTheRowsIsClosedAndTheTrackStaysOpen) {
   }
 }
 
+// The grid of a still scene of cones after three frames (noise seeds 1-3), with the boundary-pair links or without
+// them (link_pair_max_m 0); false, with a failure recorded, when a frame is refused.
+bool grid_of_cones(const std::vector<synthetic::Cone>& cones, bool pair_links, CostGrid& grid, FrameStats& stats) {
+  PerceptionParams params = defaults_from_profile();
+  if (!pair_links) params.blur.link_pair_max_m = 0.0;
+  Pipeline pipe(params, kTBaseLidar);
+  SceneSpec s;
+  s.cones = cones;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    s.seed = seed;
+    if (!pipe.process(synthetic::render(s).cloud_lidar, grid, stats)) {
+      ADD_FAILURE() << "frame " << seed << " refused: " << stats.reason;
+      return false;
+    }
+  }
+  return true;
+}
+
 TEST(ConeLinks, BoundariesFiveMetresApartAreClosedAndNeverJoinedAcross) {
   // A 5 m wide track with cones 5 m apart along each boundary (the largest Formula Student spacing), in step or
   // staggered by half the spacing, running across the grid's rows (the track after a corner ahead), where the
@@ -417,21 +435,15 @@ TEST(ConeLinks, BoundariesFiveMetresApartAreClosedAndNeverJoinedAcross) {
     SCOPED_TRACE("stagger " + std::to_string(stagger));
     std::vector<int> corridor[2];
     int least_on_near[2] = {100, 100};
+    std::vector<synthetic::Cone> cones;
+    for (double y = -10.0; y <= 10.01; y += 5.0) {
+      cones.push_back(synthetic::fs_cone(6.5, y));
+      cones.push_back(synthetic::fs_cone(11.5, y + stagger));
+    }
     for (bool pairs : {false, true}) {
-      PerceptionParams params = defaults_from_profile();
-      if (!pairs) params.blur.link_pair_max_m = 0.0;
-      Pipeline pipe(params, kTBaseLidar);
       CostGrid grid;
       FrameStats stats;
-      SceneSpec s;
-      for (double y = -10.0; y <= 10.01; y += 5.0) {
-        s.cones.push_back(synthetic::fs_cone(6.5, y));
-        s.cones.push_back(synthetic::fs_cone(11.5, y + stagger));
-      }
-      for (std::uint64_t seed = 1; seed <= 3; ++seed) {
-        s.seed = seed;
-        ASSERT_TRUE(pipe.process(synthetic::render(s).cloud_lidar, grid, stats)) << stats.reason;
-      }
+      ASSERT_TRUE(grid_of_cones(cones, pairs, grid, stats));
       for (double y = -5.0; y <= 5.0; y += 0.1) {
         least_on_near[pairs] = std::min(least_on_near[pairs], max_cost_near(grid, 6.5, y, 0.2));
         corridor[pairs].push_back(grid.at(grid.row_of(9.0), grid.col_of(y)));
@@ -456,19 +468,13 @@ TEST(ConeLinks, TheLastConesOfTheTwoBoundariesInViewAreNotJoinedAcross) {
   const double half = 1.75;
   std::vector<int> across[2];
   int least_left = 100, least_right = 100;
+  std::vector<synthetic::Cone> cones;
+  for (double x : {1.0, 5.5, 10.0}) cones.push_back(synthetic::fs_cone(x, half));
+  for (double x : {4.0, 8.5, 13.0}) cones.push_back(synthetic::fs_cone(x, -half));
   for (bool pairs : {false, true}) {
-    PerceptionParams params = defaults_from_profile();
-    if (!pairs) params.blur.link_pair_max_m = 0.0;
-    Pipeline pipe(params, kTBaseLidar);
     CostGrid grid;
     FrameStats stats;
-    SceneSpec s;
-    for (double x : {1.0, 5.5, 10.0}) s.cones.push_back(synthetic::fs_cone(x, half));
-    for (double x : {4.0, 8.5, 13.0}) s.cones.push_back(synthetic::fs_cone(x, -half));
-    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
-      s.seed = seed;
-      ASSERT_TRUE(pipe.process(synthetic::render(s).cloud_lidar, grid, stats)) << stats.reason;
-    }
+    ASSERT_TRUE(grid_of_cones(cones, pairs, grid, stats));
     // The middle third of the segment from the left's last cone (10, 1.75) to the right's (13, -1.75).
     for (double t = 1.0 / 3.0; t <= 2.0 / 3.0 + 1e-9; t += 1.0 / 30.0)
       across[pairs].push_back(grid.at(grid.row_of(10.0 + 3.0 * t), grid.col_of(half - 2.0 * half * t)));
