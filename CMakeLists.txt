@@ -45,15 +45,15 @@ if(KART_BUILD_FUZZERS)
 endif()
 
 # --- Core libraries (no DDS) ------------------------------------------------------------------------
-set(KART_CORE_MODULES common lidar perception planning control can sim viz)
+set(KART_CORE_MODULES common lidar perception planning control can drive sim viz)
 # KART_ONLY_MODULES (a list, e.g. "lidar;can") builds just those core modules with their unit tests,
 # benchmarks and offline commands, and no DDS: for working on one module at a time.
 set(KART_ONLY_MODULES "" CACHE STRING "Build only these core modules (empty: everything)")
 set(KART_EXCLUDE_MODULES "" CACHE STRING "Leave these core modules out (and what needs them)")
 set(KART_ENABLED_MODULES "")
-# What a module links besides common: asked for alone, it brings these along (the CAN watchdog's stop steers
-# with kart_control).
-set(KART_MODULE_DEPS_can control)
+# What a module links besides common: asked for alone, it brings these along (the driver's kart side encodes with
+# kart_can and steers its stops with kart_control).
+set(KART_MODULE_DEPS_drive can control)
 set(kart_only_modules ${KART_ONLY_MODULES})
 foreach(module IN LISTS KART_ONLY_MODULES)
   list(APPEND kart_only_modules ${KART_MODULE_DEPS_${module}})

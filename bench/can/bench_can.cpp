@@ -5,10 +5,11 @@
 
 #include "kart/can/codec.hpp"
 #include "kart/can/vesc.hpp"
-#include "kart/can/watchdog.hpp"
+#include "kart/drive/watchdog.hpp"
 
 namespace {
 using namespace kart::can;
+using namespace kart::drive;
 
 KartDbcCodec make_codec() { return KartDbcCodec(load_dbc_file(std::string(KART_SOURCE_DIR) + "/profiles/can/kart.dbc")); }
 

@@ -1,4 +1,4 @@
-# The driver's CAN side: bus, database, setpoint rate and the command watchdog (see include/kart/can/watchdog.hpp).
+# The driver's CAN side: bus, database, setpoint rate and the command watchdog (see include/kart/drive/supervisor.hpp and watchdog.hpp).
 can:
   bus: "udp://127.0.0.1:47001?listen=47002"   # on the kart: socketcan:can0; the simulator listens on 47001
   dbc: can/kart.dbc                             # relative to the profiles folder

@@ -2,14 +2,12 @@
 //  LiDAR side: VLP-16 packets from UDP (or a pcap replay) -> revolutions -> rt/kart/lidar/points (frame `lidar`;
 //    the extrinsic T_base_lidar is not applied here: it lives in the vehicle config that perception reads, so the
 //    published cloud is what the sensor measured and a recorded cloud stays valid when the mount is re-measured).
-//  Kart side: rt/kart/cmd -> watchdog -> setpoints on CAN at a fixed rate (and at once when a command arrives);
-//    CAN feedback -> rt/kart/vehicle/state. Requests on rt/kart/driver/request stop or re-arm the kart.
-// The watchdog is an application timer (not DDS liveliness): no fresh command within its timeout, a command that
-// is too old or out of sequence, or a stop request brakes the kart to a standstill and latches there until an
-// explicit re-arm. Commands that do not name a cloud this driver has sent are rejected too, and every rejection
-// (of a packet or of a command) is counted by reason and reported every 5 s and at exit.
-// While the watchdog brakes, the steering follows the newest planned path (rt/kart/planning/path) by dead reckoning
-// from the kart's feedback, when that path is fresh (kart/control/stop_path.hpp); otherwise it is held.
+//  Kart side: rt/kart/cmd, rt/kart/planning/path and rt/kart/driver/request -> drive::Supervisor -> setpoints on
+//    CAN at a fixed rate (and at once when a command arrives); CAN feedback -> rt/kart/vehicle/state.
+// The rules (the watchdog, the checks on a command's source, the brake of a commanded stop, the steering along the
+// last path in a stop, the re-arm) are the supervisor's (kart/drive/supervisor.hpp, unit tested there); this file
+// is the poll loop that feeds it and the conversions from and to the messages. Every rejection (of a packet or of
+// a command) is counted by reason and reported every 5 s and at exit.
 #include <poll.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
@@ -31,11 +29,10 @@
 #include "framework/topics.hpp"
 #include "kart/can/bus.hpp"
 #include "kart/can/codec.hpp"
-#include "kart/can/watchdog.hpp"
 #include "kart/common/clock.hpp"
 #include "kart/common/log.hpp"
 #include "kart/common/vehicle.hpp"
-#include "kart/control/stop_path.hpp"
+#include "kart/drive/supervisor.hpp"
 #include "kart/lidar/params.hpp"
 #include "kart/lidar/revolution.hpp"
 #include "kart/lidar/sources.hpp"
@@ -69,15 +66,6 @@ void split_host_port(const std::string& s, std::string& host, int& port) {
     throw cli::UsageError("bad port in '" + s + "'");
   }
   if (port <= 0 || port > 65535) throw cli::UsageError("port out of range in '" + s + "'");
-}
-
-std::uint8_t stop_state_of(can::WatchdogState s) {
-  switch (s) {
-    case can::WatchdogState::armed: return 0;
-    case can::WatchdogState::tripped: return 1;
-    case can::WatchdogState::latched: return 2;
-  }
-  return 2;
 }
 
 // --- LiDAR side ------------------------------------------------------------------------------------------
@@ -194,21 +182,22 @@ class WakeEvent {
   int fd_;
 };
 
+// The supervisor's request kinds are the message's constants.
+static_assert(static_cast<std::uint8_t>(drive::RequestKind::stop) == kart_msgs::msg::DriverRequest_Constants::STOP);
+static_assert(static_cast<std::uint8_t>(drive::RequestKind::rearm) == kart_msgs::msg::DriverRequest_Constants::REARM);
+
+/// The kart side: the poll loop around drive::Supervisor (the rules) and the conversions from and to messages.
 class KartSide {
  public:
-  KartSide(const can::CanParams& params, const VehicleParams& vehicle, const std::string& dbc_path,
+  KartSide(const drive::DriveParams& params, const VehicleParams& vehicle, const std::string& dbc_path,
            dds::Participant& participant, LatencyTracker& latency)
-      : params_(params),
-        vehicle_(vehicle),
-        bus_(can::open_bus(params.bus)),
-        codec_(can::make_codec(vehicle, dbc_path)),
-        watchdog_(params.watchdog, vehicle),
-        stop_path_(vehicle, params.stop_path),
+      : bus_(can::open_bus(params.bus)),
+        supervisor_(params, vehicle, can::make_codec(vehicle, dbc_path)),
         latency_(latency) {
     state_writer_ = participant.make_writer<dds::StateTraits>(dds::topic::kVehicleState, dds::type_name::kVehicleState,
                                                               dds::profile::kStateWriter);
     KART_LOG_INFO(kLog, "CAN: %s, codec %s, %.0f Hz, watchdog %.3f s (commands older than %.3f s rejected), %s",
-                  params.bus.c_str(), codec_->name(), params.send_rate_hz, params.watchdog.timeout_s,
+                  params.bus.c_str(), supervisor_.codec_name(), params.send_rate_hz, params.watchdog.timeout_s,
                   params.watchdog.max_command_age_s,
                   params.watchdog.start_armed ? "starts armed" : "starts latched: re-arm to drive");
   }
@@ -223,49 +212,21 @@ class KartSide {
   }
 
   void on_command(const ackermann_msgs::msg::AckermannDriveStamped& m, const SampleIdentity& source) {
+    drive::CommandIn c;
+    c.steering_rad = m.drive().steering_angle();
+    c.speed_mps = m.drive().speed();
+    c.acceleration_mps2 = m.drive().acceleration();
+    c.stamp_wall_ns = dds::from_time(m.header().stamp());
+    c.sequence = static_cast<std::uint32_t>(source.sequence_number().to64long());
+    if (expect_source_) {
+      c.source.checked = true;
+      c.source.from_own_clouds = source.writer_guid() == cloud_writer_;
+      c.source.cloud_seq = static_cast<std::int64_t>(source.sequence_number().to64long());
+      c.source.newest_cloud_seq = newest_cloud_seq_();
+    }
     std::lock_guard<std::mutex> lock(mutex_);
-    ++commands_received_;
     const std::int64_t now_mono = clock::mono_ns();
-    if (expect_source_ && source.writer_guid() != cloud_writer_) {
-      ++commands_rejected_;
-      ++rejected_foreign_;
-      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "command rejected: not derived from this driver's clouds");
-      return;
-    }
-    // A command naming a cloud not sent yet is forged or corrupt; taken as new, it would also make every real
-    // command after it look old (and so stop the kart) until the clouds caught up with its number.
-    if (expect_source_ && static_cast<std::int64_t>(source.sequence_number().to64long()) > newest_cloud_seq_()) {
-      ++commands_rejected_;
-      ++rejected_ahead_;
-      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "command rejected: it names cloud %lld, the newest sent is %lld",
-                            static_cast<long long>(source.sequence_number().to64long()),
-                            static_cast<long long>(newest_cloud_seq_()));
-      return;
-    }
-    can::CommandArrival a;
-    a.arrival_ns = now_mono;
-    a.command.steering_rad = m.drive().steering_angle();
-    a.command.speed_mps = m.drive().speed();
-    const double accel = m.drive().acceleration();
-    // A stop the planner commands (speed 0 with a deceleration) brakes in proportion to the deceleration.
-    a.command.brake_fraction =
-        (m.drive().speed() <= 0.f && accel < 0.0) ? std::min(1.0, -accel / vehicle_.max_decel_mps2) : 0.0;
-    a.command.mode = can::DriveMode::autonomous;
-    a.command.stop_request = false;
-    const std::uint32_t seq = static_cast<std::uint32_t>(source.sequence_number().to64long());
-    a.command.source_seq = static_cast<std::uint8_t>(seq & 0xFF);
-    a.sequence = seq;
-    const std::int64_t stamp = dds::from_time(m.header().stamp());
-    a.source_age_s = static_cast<double>(clock::wall_ns() - stamp) * 1e-9;
-    const can::Rejection r = watchdog_.on_command(a);
-    if (r != can::Rejection::none) {
-      ++commands_rejected_;
-      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "command %u rejected: %s (age %.3f s)", seq, can::to_string(r),
-                            *a.source_age_s);
-      return;
-    }
-    last_seq_ = seq;
-    have_seq_ = true;
+    if (supervisor_.on_command(c, now_mono, clock::wall_ns()).verdict != drive::CommandVerdict::accepted) return;
     pending_send_ = true;
     pending_command_ns_ = now_mono;
     wake_.notify();
@@ -277,33 +238,34 @@ class KartSide {
     points.reserve(m.poses().size());
     for (const auto& p : m.poses()) points.push_back({p.pose().position().x(), p.pose().position().y()});
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!stop_path_.on_path(points, dds::from_time(m.header().stamp()))) ++paths_unplaced_;
+    supervisor_.on_path(points, dds::from_time(m.header().stamp()));
   }
 
   void on_request(const kart_msgs::msg::DriverRequest& m) {
     std::lock_guard<std::mutex> lock(mutex_);
-    const std::int64_t now = clock::mono_ns();
-    if (m.kind() == 1) {
-      KART_LOG_WARN(kLog, "stop requested by %s: %s", m.requested_by().c_str(), m.reason().c_str());
-      watchdog_.estop(now);
-    } else if (m.kind() == 2) {
-      if (m.trip_count() != watchdog_.stats().trips) {
+    const drive::RequestResult r = supervisor_.on_request(m.kind(), m.trip_count(), clock::mono_ns());
+    switch (r.verdict) {
+      case drive::RequestVerdict::stopped:
+        KART_LOG_WARN(kLog, "stop requested by %s: %s", m.requested_by().c_str(), m.reason().c_str());
+        break;
+      case drive::RequestVerdict::rearm_answered:
+        KART_LOG_INFO(kLog, "re-arm from %s: %s", m.requested_by().c_str(), drive::to_string(r.rearm));
+        break;
+      case drive::RequestVerdict::wrong_trip_count:
         KART_LOG_WARN(kLog, "re-arm from %s refused: it names trip %u, the driver has counted %llu",
                       m.requested_by().c_str(), m.trip_count(),
-                      static_cast<unsigned long long>(watchdog_.stats().trips));
+                      static_cast<unsigned long long>(supervisor_.watchdog_stats().trips));
         return;
-      }
-      const can::RearmResult r = watchdog_.request_rearm(now);
-      KART_LOG_INFO(kLog, "re-arm from %s: %s", m.requested_by().c_str(), can::to_string(r));
-    } else {
-      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "unknown driver request kind %u ignored", m.kind());
+      case drive::RequestVerdict::unknown_kind:
+        KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "unknown driver request kind %u ignored", m.kind());
+        break;
     }
     pending_send_ = true;
     wake_.notify();
   }
 
   void run() {
-    const std::int64_t period_ns = static_cast<std::int64_t>(1e9 / params_.send_rate_hz);
+    const std::int64_t period_ns = static_cast<std::int64_t>(1e9 / supervisor_.params().send_rate_hz);
     std::int64_t next = clock::mono_ns();
     std::int64_t last_state_ns = 0;
     while (!dds::Shutdown::requested()) {
@@ -314,8 +276,7 @@ class KartSide {
       bool send_now = false;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        const std::int64_t trip_ns = watchdog_.trip_deadline_ns();
-        if (trip_ns > 0) wake_ns = std::min(wake_ns, trip_ns);
+        wake_ns = std::min(wake_ns, supervisor_.trip_deadline_ns());
         send_now = pending_send_;
       }
       if (!send_now) wait_for_event(wake_ns);
@@ -327,8 +288,7 @@ class KartSide {
         const bool periodic = now >= next;
         if (periodic) next += period_ns;
         if (now > next + 5 * period_ns) next = now + period_ns;
-        const std::int64_t trip_ns = watchdog_.trip_deadline_ns();
-        if (periodic || pending_send_ || (trip_ns > 0 && now >= trip_ns)) {
+        if (periodic || pending_send_ || now >= supervisor_.trip_deadline_ns()) {
           pending_send_ = false;
           send_setpoint_locked();
         }
@@ -347,67 +307,45 @@ class KartSide {
     }
     // Leave the kart braking: the last frames on the bus are a stop, whatever the VESC's own timeout does.
     std::lock_guard<std::mutex> lock(mutex_);
-    watchdog_.estop(clock::mono_ns());
+    supervisor_.estop(clock::mono_ns());
     for (int i = 0; i < 3; ++i) send_setpoint_locked();
     log_stats_locked("stopping");
   }
 
  private:
   void log_stats_locked(const char* what) {
-    const can::WatchdogStats& w = watchdog_.stats();
+    const drive::WatchdogStats& w = supervisor_.watchdog_stats();
+    const drive::SupervisorStats& s = supervisor_.stats();
     const auto n = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
     KART_LOG_INFO(kLog, "CAN %s: %llu frames sent, %llu commands received, %llu rejected (too old %llu, repeated %llu, "
                   "old sequence %llu, not from this driver's clouds %llu, ahead of the newest cloud %llu, "
                   "non-finite %llu), %llu clamped, %llu trips, %llu re-arms (%llu refused), %llu paths not placed",
-                  what, n(bus_->stats().sent), n(commands_received_), n(commands_rejected_), n(w.rejected_too_old),
-                  n(w.rejected_repeated), n(w.rejected_old_sequence), n(rejected_foreign_), n(rejected_ahead_),
-                  n(w.bad_commands), n(w.clamped), n(w.trips), n(w.rearms), n(w.rearms_refused), n(paths_unplaced_));
+                  what, n(bus_->stats().sent), n(s.commands_received), n(s.commands_rejected), n(w.rejected_too_old),
+                  n(w.rejected_repeated), n(w.rejected_old_sequence), n(s.rejected_foreign), n(s.rejected_ahead),
+                  n(w.bad_commands), n(w.clamped), n(w.trips), n(w.rearms), n(w.rearms_refused), n(s.paths_unplaced));
   }
 
   void send_setpoint_locked() {
-    const std::int64_t now = clock::mono_ns();
-    const can::WatchdogOutput out = watchdog_.tick(now);
-    if (out.state != last_state_ || out.cause != last_cause_) {
-      if (out.state != can::WatchdogState::armed)
-        KART_LOG_WARN(kLog, "watchdog %s: %s", can::to_string(out.state), can::to_string(out.cause));
+    const drive::TickOutput out = supervisor_.tick(clock::mono_ns(), clock::wall_ns());
+    if (out.changed) {
+      if (out.state != drive::WatchdogState::armed)
+        KART_LOG_WARN(kLog, "watchdog %s: %s", drive::to_string(out.state), drive::to_string(out.cause));
       else
         KART_LOG_INFO(kLog, "watchdog armed");
-      last_state_ = out.state;
-      last_cause_ = out.cause;
     }
-    can::DriveCommand sp = out.setpoint;
-    if (out.state == can::WatchdogState::armed) {
-      stop_path_.end_stop();
-    } else {
-      if (!stop_path_.stopping()) {
-        // Along the path when the commands stopped coming (or the operator stopped the kart); not when the planner
-        // itself asked for the stop: its last path then led to what made it stop (a dead end, a wall).
-        const bool follow = out.cause == can::TripCause::no_command || out.cause == can::TripCause::estop;
-        stop_path_.begin_stop(clock::wall_ns(), follow);
-        if (out.cause != can::TripCause::startup)
-          KART_LOG_INFO(kLog, "stopping: %s",
-                        stop_path_.following() ? "steering along the last planned path"
-                        : follow               ? "no fresh planned path, steering held"
-                                               : "the planner asked for the stop, steering held");
-      }
-      // (Within the vehicle's steering range: the follower clamps as pure pursuit does.)
-      if (const auto steer = stop_path_.steering()) sp.steering_rad = *steer;
-    }
-    // The frame names the newest command received, also while braking, so a peer can trace and pace on it.
-    if (have_seq_) sp.source_seq = static_cast<std::uint8_t>(last_seq_ & 0xFF);
-    const can::FrameBatch batch = codec_->encode_command(sp);
+    if (out.stop_began && out.cause != drive::TripCause::startup)
+      KART_LOG_INFO(kLog, "stopping: %s", drive::to_string(out.steering));
     bool ok = true;
-    for (const auto& f : batch) ok = bus_->send(f) && ok;
+    for (const auto& f : out.frames) ok = bus_->send(f) && ok;
     if (!ok) KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "CAN send failed (%s)", bus_->uri().c_str());
     if (ok && pending_command_ns_ > 0) {
       command_to_frame_.add(static_cast<double>(clock::mono_ns() - pending_command_ns_) * 1e-3);
       pending_command_ns_ = 0;
     }
-    if (ok && have_seq_ && last_seq_ != last_latency_seq_) {
-      latency_.on_frame(last_seq_);
-      last_latency_seq_ = last_seq_;
+    if (ok && supervisor_.has_command() && supervisor_.last_sequence() != last_latency_seq_) {
+      latency_.on_frame(supervisor_.last_sequence());
+      last_latency_seq_ = supervisor_.last_sequence();
     }
-    last_setpoint_ = sp;
   }
 
   /// Waits until `until_ns` (monotonic), a wake-up from a DDS callback, or a frame on the bus, whichever is first;
@@ -432,16 +370,8 @@ class KartSide {
         KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "CAN error frame: %s", can::describe_error_frame(*f).c_str());
         continue;
       }
-      can::VehicleFeedback fb = feedback_;
-      if (codec_->decode_feedback(*f, fb)) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        feedback_ = fb;
-        ++feedback_received_;
-        watchdog_.on_feedback(fb.speed_mps, clock::mono_ns());
-        stop_path_.on_odometry(fb.speed_mps, fb.has_steering ? fb.steering_rad : last_setpoint_.steering_rad,
-                               clock::wall_ns());
-        fresh = true;
-      }
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (supervisor_.on_frame(*f, clock::mono_ns(), clock::wall_ns())) fresh = true;
     }
     return fresh;
   }
@@ -450,33 +380,28 @@ class KartSide {
     kart_msgs::msg::VehicleState s;
     {
       std::lock_guard<std::mutex> lock(mutex_);
+      const drive::VehicleStatus v = supervisor_.status();
       s.header().stamp(dds::to_time(clock::wall_ns()));
       s.header().frame_id("base");
-      s.speed_mps(static_cast<float>(feedback_.speed_mps));
-      s.steering_angle_rad(static_cast<float>(feedback_.has_steering ? feedback_.steering_rad
-                                                                      : last_setpoint_.steering_rad));
-      s.commanded_speed_mps(static_cast<float>(last_setpoint_.speed_mps));
-      s.commanded_steering_rad(static_cast<float>(last_setpoint_.steering_rad));
-      s.mode(last_state_ == can::WatchdogState::armed ? 1 : 0);
-      s.stop_state(stop_state_of(last_state_));
-      s.stop_cause(last_state_ == can::WatchdogState::armed ? "" : can::to_string(last_cause_));
-      s.trip_count(static_cast<std::uint32_t>(watchdog_.stats().trips));
-      s.commands_received(static_cast<std::uint32_t>(commands_received_));
-      s.commands_rejected(static_cast<std::uint32_t>(commands_rejected_));
+      s.speed_mps(static_cast<float>(v.speed_mps));
+      s.steering_angle_rad(static_cast<float>(v.steering_rad));
+      s.commanded_speed_mps(static_cast<float>(v.commanded_speed_mps));
+      s.commanded_steering_rad(static_cast<float>(v.commanded_steering_rad));
+      s.mode(v.armed ? 1 : 0);
+      s.stop_state(v.stop_state);
+      s.stop_cause(v.stop_cause);
+      s.trip_count(v.trip_count);
+      s.commands_received(v.commands_received);
+      s.commands_rejected(v.commands_rejected);
       s.frames_sent(static_cast<std::uint32_t>(bus_->stats().sent));
-      s.feedback_received(static_cast<std::uint32_t>(feedback_received_));
-      s.source_seq(last_seq_);
+      s.feedback_received(v.feedback_received);
+      s.source_seq(v.source_seq);
     }
     state_writer_.write(s);
   }
 
-  can::CanParams params_;
-  VehicleParams vehicle_;
   std::unique_ptr<can::Bus> bus_;
-  std::unique_ptr<can::VehicleCodec> codec_;
-  can::Watchdog watchdog_;
-  control::StopPathFollower stop_path_;
-  std::uint64_t paths_unplaced_ = 0;  ///< paths from clouds older than the odometry kept (or with bad points)
+  drive::Supervisor supervisor_;
   LatencyTracker& latency_;
   dds::Writer<kart_msgs::msg::VehicleState> state_writer_;
   std::mutex mutex_;
@@ -485,15 +410,7 @@ class KartSide {
   bool expect_source_ = false;
   eprosima::fastrtps::rtps::GUID_t cloud_writer_;
   std::function<std::int64_t()> newest_cloud_seq_;
-  bool have_seq_ = false;
-  std::uint32_t last_seq_ = 0;
   std::uint32_t last_latency_seq_ = 0xFFFFFFFF;
-  can::DriveCommand last_setpoint_;
-  can::VehicleFeedback feedback_;
-  can::WatchdogState last_state_ = can::WatchdogState::latched;
-  can::TripCause last_cause_ = can::TripCause::startup;
-  std::uint64_t commands_received_ = 0, commands_rejected_ = 0, feedback_received_ = 0;
-  std::uint64_t rejected_foreign_ = 0, rejected_ahead_ = 0;
   std::int64_t last_report_ns_ = clock::mono_ns();
   std::int64_t pending_command_ns_ = 0;  ///< arrival of the newest accepted command not yet on the bus
   LatencySamples command_to_frame_{"command sample in -> CAN frame written"};
@@ -513,13 +430,13 @@ int run(const Options& o) {
     if (!o.lidar_bind.empty()) split_host_port(o.lidar_bind, lidar_params.udp_address, lidar_params.udp_port);
     lidar_params.validate();
   }
-  can::CanParams can_params;
+  drive::DriveParams can_params;
   std::string dbc_path;
   if (!o.no_can) {
     const std::string file = o.can_config.empty() ? dir + "can.yaml" : o.can_config;
     config::Reader root = config::Reader::from_file(file);
     config::Reader c = root.section("can");
-    can_params = can::load_can_params(c);
+    can_params = drive::load_drive_params(c);
     root.finish();
     if (!o.can_uri.empty()) can_params.bus = o.can_uri;
     if (o.watchdog_timeout_s > 0) can_params.watchdog.timeout_s = o.watchdog_timeout_s;

@@ -173,7 +173,7 @@ int run(const Options& o) {
   // Going away: tell the driver to brake now rather than let its watchdog notice the silence.
   kart_msgs::msg::DriverRequest stop;
   stop.header().stamp(dds::to_time(clock::wall_ns()));
-  stop.kind(1);  // STOP
+  stop.kind(kart_msgs::msg::DriverRequest_Constants::STOP);
   stop.requested_by("kart_planner");
   stop.reason("planner shutting down");
   request_writer.write(stop);

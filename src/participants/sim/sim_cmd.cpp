@@ -19,7 +19,7 @@
 #include "framework/topics.hpp"
 #include "kart/common/clock.hpp"
 #include "kart/common/log.hpp"
-#include "kart/can/watchdog.hpp"
+#include "kart/drive/supervisor.hpp"
 #include "kart/lidar/params.hpp"
 #include "kart/sim/pcap_writer.hpp"
 #include "kart/sim/plot.hpp"
@@ -252,7 +252,7 @@ int run(const Options& o) {
   auto bus = can::open_bus(can_uri);
   config::Reader can_root = config::Reader::from_file(o.can_config.empty() ? dir + "can.yaml" : o.can_config);
   config::Reader can_reader = can_root.section("can");
-  const can::CanParams can_params = can::load_can_params(can_reader);
+  const drive::DriveParams can_params = drive::load_drive_params(can_reader);
   can_root.finish();
   const std::string dbc = can_params.dbc[0] == '/' ? can_params.dbc : dds::profiles_dir() + "/" + can_params.dbc;
   auto codec = can::make_codec(vehicle, dbc);
@@ -279,7 +279,7 @@ int run(const Options& o) {
         last_rearm_ns.store(now);
         kart_msgs::msg::DriverRequest req;
         req.header().stamp(dds::to_time(clock::wall_ns()));
-        req.kind(2);  // REARM
+        req.kind(kart_msgs::msg::DriverRequest_Constants::REARM);
         req.trip_count(m.trip_count());
         req.requested_by("kart_sim");
         req.reason("simulated operator: the kart stands latched");

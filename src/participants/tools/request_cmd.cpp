@@ -48,7 +48,8 @@ int run_request(const RequestOptions& o) {
   }
   kart_msgs::msg::DriverRequest req;
   req.header().stamp(to_time(clock::wall_ns()));
-  req.kind(o.kind == "stop" ? 1 : 2);
+  req.kind(o.kind == "stop" ? kart_msgs::msg::DriverRequest_Constants::STOP
+                             : kart_msgs::msg::DriverRequest_Constants::REARM);
   req.trip_count(static_cast<std::uint32_t>(std::max<std::int64_t>(0, trips.load())));
   req.requested_by("kart request");
   req.reason(o.reason);

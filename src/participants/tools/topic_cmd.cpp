@@ -186,7 +186,7 @@ void fill(kart_msgs::msg::VehicleState& m, int i, std::size_t) {
 }
 void fill(kart_msgs::msg::DriverRequest& m, int i, std::size_t) {
   m.header().stamp(to_time(test_stamp(i)));
-  m.kind(static_cast<std::uint8_t>(1 + i % 2));
+  m.kind(i % 2 == 0 ? kart_msgs::msg::DriverRequest_Constants::STOP : kart_msgs::msg::DriverRequest_Constants::REARM);
   m.trip_count(static_cast<std::uint32_t>(i));
   m.requested_by("kart topic pub");
   m.reason("test sample");

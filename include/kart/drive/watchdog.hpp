@@ -35,9 +35,8 @@
 #include "kart/can/codec.hpp"
 #include "kart/common/config.hpp"
 #include "kart/common/vehicle.hpp"
-#include "kart/control/stop_path.hpp"
 
-namespace kart::can {
+namespace kart::drive {
 
 struct WatchdogParams {
   double timeout_s = 0.15;            ///< longest gap between valid commands (planner runs at 10 Hz + margin)
@@ -56,18 +55,6 @@ struct WatchdogParams {
 /// Reads the `watchdog:` map (unknown keys rejected) and validates it.
 WatchdogParams load_watchdog_params(config::Reader& reader);
 
-/// The driver's CAN settings: the `can:` map of profiles/kart/can.yaml.
-struct CanParams {
-  std::string bus = "udp://127.0.0.1:47001?listen=47002";  ///< bus URI (see bus.hpp); on the kart: socketcan:can0
-  std::string dbc = "can/kart.dbc";  ///< DBC database, relative to the profiles folder unless absolute
-  double send_rate_hz = 50.0;        ///< setpoint rate: the VESC and kart ECU expect 20 ms frames
-  WatchdogParams watchdog;
-  control::StopPathParams stop_path;  ///< how the driver steers while the watchdog brakes
-  void validate() const;
-};
-/// Reads the `can:` map (unknown keys rejected) and validates it.
-CanParams load_can_params(config::Reader& reader);
-
 enum class WatchdogState : std::uint8_t { armed, tripped, latched };
 enum class TripCause : std::uint8_t { none, startup, no_command, bad_command, stop_requested, estop };
 enum class Rejection : std::uint8_t { none, too_old, repeated_sequence, old_sequence, not_finite };
@@ -79,14 +66,14 @@ const char* to_string(Rejection rejection);
 const char* to_string(RearmResult result);
 
 struct CommandArrival {
-  DriveCommand command;
+  can::DriveCommand command;
   std::int64_t arrival_ns = 0;           ///< on the clock tick() is given
   std::optional<double> source_age_s;    ///< arrival time minus the source stamp (unknown: not checked)
   std::uint32_t sequence = 0;            ///< rolling sequence (modulo sequence_modulus when set)
 };
 
 struct WatchdogOutput {
-  DriveCommand setpoint;
+  can::DriveCommand setpoint;
   WatchdogState state = WatchdogState::latched;
   TripCause cause = TripCause::startup;  ///< why it is not armed (none when armed)
   bool clamped = false;                  ///< this setpoint was clamped to the vehicle's limits
@@ -130,7 +117,7 @@ class Watchdog {
  private:
   void trip(TripCause cause, std::int64_t now_ns, const char* detail);
   bool sequence_is_new(std::uint32_t seq, Rejection& why) const;
-  DriveCommand clamp(const DriveCommand& in, bool& clamped) const;
+  can::DriveCommand clamp(const can::DriveCommand& in, bool& clamped) const;
 
   WatchdogParams p_;
   VehicleParams v_;
@@ -139,7 +126,7 @@ class Watchdog {
   Rejection last_rejection_ = Rejection::none;
 
   bool have_command_ = false;
-  DriveCommand last_command_;          ///< last accepted command, already clamped
+  can::DriveCommand last_command_;          ///< last accepted command, already clamped
   bool last_clamped_ = false;
   std::int64_t last_command_ns_ = 0;
   bool have_sequence_ = false;
@@ -150,7 +137,7 @@ class Watchdog {
   double feedback_speed_mps_ = 0.0;
   std::int64_t feedback_ns_ = 0;
 
-  DriveCommand last_output_;
+  can::DriveCommand last_output_;
   bool have_tick_ = false;
   std::int64_t armed_ns_ = 0;          ///< when the watchdog was last armed (timeout reference before any command)
   std::int64_t trip_ns_ = 0;
@@ -160,4 +147,4 @@ class Watchdog {
   WatchdogStats stats_;
 };
 
-}  // namespace kart::can
+}  // namespace kart::drive

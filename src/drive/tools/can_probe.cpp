@@ -22,12 +22,13 @@
 
 #include "kart/can/bus.hpp"
 #include "kart/can/codec.hpp"
-#include "kart/can/watchdog.hpp"
+#include "kart/drive/watchdog.hpp"
 #include "kart/common/clock.hpp"
 #include "kart/common/log.hpp"
 
 namespace {
 using namespace kart::can;
+using namespace kart::drive;
 
 struct CommandOptions {
   double speed_mps = 4.5;

@@ -1,4 +1,4 @@
-#include "kart/can/watchdog.hpp"
+#include "kart/drive/watchdog.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include "kart/common/log.hpp"
 
-namespace kart::can {
+namespace kart::drive {
 
 const char* to_string(WatchdogState s) {
   switch (s) {
@@ -81,38 +81,10 @@ WatchdogParams load_watchdog_params(config::Reader& r) {
   return p;
 }
 
-void CanParams::validate() const {
-  config::require_that(!bus.empty(), "can", "bus", "must not be empty");
-  config::require_that(!dbc.empty(), "can", "dbc", "must not be empty");
-  config::require_that(send_rate_hz >= 1.0 && send_rate_hz <= 1000.0, "can", "send_rate_hz", "must be in [1, 1000] Hz");
-  config::require_that(1.0 / send_rate_hz < watchdog.timeout_s, "can", "send_rate_hz",
-                       "the send period must be shorter than watchdog.timeout_s");
-  watchdog.validate();
-  stop_path.validate();
-}
-
-CanParams load_can_params(config::Reader& r) {
-  CanParams p;
-  r.get("bus", p.bus);
-  r.get("dbc", p.dbc);
-  r.get("send_rate_hz", p.send_rate_hz);
-  if (r.has("watchdog")) {
-    config::Reader w = r.child("watchdog");
-    p.watchdog = load_watchdog_params(w);
-  }
-  if (r.has("stop_path")) {
-    config::Reader s = r.child("stop_path");
-    p.stop_path = control::load_stop_path_params(s);
-  }
-  r.finish();
-  p.validate();
-  return p;
-}
-
 // --- watchdog --------------------------------------------------------------------------------------
 namespace {
 double seconds(std::int64_t ns) { return static_cast<double>(ns) * 1e-9; }
-bool finite(const DriveCommand& c) {
+bool finite(const can::DriveCommand& c) {
   return std::isfinite(c.steering_rad) && std::isfinite(c.speed_mps) && std::isfinite(c.brake_fraction);
 }
 }  // namespace
@@ -123,12 +95,12 @@ Watchdog::Watchdog(const WatchdogParams& params, const VehicleParams& vehicle) :
     state_ = WatchdogState::armed;
     cause_ = TripCause::none;
   }
-  last_output_.mode = DriveMode::controlled_stop;
+  last_output_.mode = can::DriveMode::controlled_stop;
   last_output_.brake_fraction = p_.hold_brake_fraction;
 }
 
-DriveCommand Watchdog::clamp(const DriveCommand& in, bool& clamped) const {
-  DriveCommand c = in;
+can::DriveCommand Watchdog::clamp(const can::DriveCommand& in, bool& clamped) const {
+  can::DriveCommand c = in;
   c.steering_rad = std::clamp(in.steering_rad, -v_.max_steering_rad, v_.max_steering_rad);
   c.speed_mps = std::clamp(in.speed_mps, 0.0, v_.max_speed_mps);
   c.brake_fraction = std::clamp(in.brake_fraction, 0.0, 1.0);
@@ -198,8 +170,8 @@ Rejection Watchdog::on_command(const CommandArrival& a) {
   last_command_ns_ = a.arrival_ns;
   last_rejection_ = Rejection::none;
   ++stats_.accepted;
-  const bool stop = a.command.stop_request || a.command.mode == DriveMode::controlled_stop ||
-                    a.command.mode == DriveMode::estop;
+  const bool stop = a.command.stop_request || a.command.mode == can::DriveMode::controlled_stop ||
+                    a.command.mode == can::DriveMode::estop;
   if (stop) {
     valid_since_trip_ = 0;
     trip(TripCause::stop_requested, a.arrival_ns, "the planner requested a stop");
@@ -296,16 +268,16 @@ WatchdogOutput Watchdog::tick(std::int64_t now_ns) {
   WatchdogOutput out;
   out.state = state_;
   out.cause = cause_;
-  DriveCommand& sp = out.setpoint;
+  can::DriveCommand& sp = out.setpoint;
   if (state_ == WatchdogState::armed) {
     sp = last_command_;
-    sp.mode = DriveMode::autonomous;
+    sp.mode = can::DriveMode::autonomous;
     sp.stop_request = false;
     out.clamped = last_clamped_;
   } else {
     sp.source_seq = last_command_.source_seq;
     sp.stop_request = cause_ == TripCause::stop_requested;
-    sp.mode = cause_ == TripCause::estop ? DriveMode::estop : DriveMode::controlled_stop;
+    sp.mode = cause_ == TripCause::estop ? can::DriveMode::estop : can::DriveMode::controlled_stop;
     if (state_ == WatchdogState::tripped) {
       const double v = trip_speed_mps_ - v_.max_decel_mps2 * std::max(0.0, seconds(now_ns - trip_ns_));
       sp.steering_rad = held_steering_rad_;
@@ -335,4 +307,4 @@ WatchdogOutput Watchdog::tick(std::int64_t now_ns) {
   return out;
 }
 
-}  // namespace kart::can
+}  // namespace kart::drive

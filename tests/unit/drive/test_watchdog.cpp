@@ -5,10 +5,17 @@
 #include <limits>
 
 #include "kart/can/codec.hpp"
-#include "kart/can/watchdog.hpp"
+#include "kart/drive/supervisor.hpp"
 
-namespace kart::can {
+namespace kart::drive {
 namespace {
+using can::CanFrame;
+using can::CommandCheck;
+using can::FrameVerdict;
+using can::DriveCommand;
+using can::DriveMode;
+using can::KartDbcCodec;
+using can::load_dbc_file;
 
 constexpr std::int64_t kMs = 1000000;
 constexpr std::int64_t kPeriod = 20 * kMs;  // the driver's 50 Hz tick
@@ -317,7 +324,7 @@ TEST(WatchdogTest, RearmNeedsLatchStandstillAndAFreshStream) {
 TEST(WatchdogParamsTest, LoadsTheShippedProfileAndRejectsUnknownKeys) {
   auto r = config::Reader::from_file(std::string(KART_SOURCE_DIR) + "/profiles/kart/can.yaml");
   config::Reader c = r.child("can");
-  const CanParams p = load_can_params(c);
+  const DriveParams p = load_drive_params(c);
   r.finish();
   EXPECT_DOUBLE_EQ(p.watchdog.timeout_s, 0.15);
   EXPECT_DOUBLE_EQ(p.send_rate_hz, 50.0);
@@ -330,15 +337,15 @@ TEST(WatchdogParamsTest, LoadsTheShippedProfileAndRejectsUnknownKeys) {
   EXPECT_DOUBLE_EQ(p.stop_path.max_path_age_s, 0.5);
   EXPECT_DOUBLE_EQ(p.stop_path.max_lookahead_m, 6.0);
   auto short_lookahead = config::Reader::from_string("stop_path:\n  min_lookahead_m: 3.0\n  max_lookahead_m: 2.0\n");
-  EXPECT_THROW(load_can_params(short_lookahead), config::ConfigError);
+  EXPECT_THROW(load_drive_params(short_lookahead), config::ConfigError);
   auto typo = config::Reader::from_string("stop_path:\n  max_path_age: 0.5\n");
-  EXPECT_THROW(load_can_params(typo), config::ConfigError);
+  EXPECT_THROW(load_drive_params(typo), config::ConfigError);
 }
 
 }  // namespace
-}  // namespace kart::can
+}  // namespace kart::drive
 
-namespace kart::can {
+namespace kart::drive {
 namespace {
 TEST(WatchdogTest, TripDeadlineIsTheLastCommandPlusTheTimeout) {
   Watchdog wd(armed_params(), VehicleParams{});
@@ -352,4 +359,4 @@ TEST(WatchdogTest, TripDeadlineIsTheLastCommandPlusTheTimeout) {
   EXPECT_EQ(wd.trip_deadline_ns(), INT64_MAX);
 }
 }  // namespace
-}  // namespace kart::can
+}  // namespace kart::drive
