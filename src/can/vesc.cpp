@@ -1,3 +1,4 @@
+#include "kart/common/angles.hpp"
 #include "kart/can/vesc.hpp"
 
 #include <cmath>
@@ -7,7 +8,6 @@
 
 namespace kart::can {
 namespace {
-constexpr double kTwoPi = 6.283185307179586;
 
 std::int32_t saturate_int32(double v) {
   if (!std::isfinite(v)) return 0;

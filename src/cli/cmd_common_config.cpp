@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "command.hpp"
+#include "kart/common/angles.hpp"
 #include "kart/common/vehicle.hpp"
 
 KART_REGISTER_COMMAND(kart::cli::CommandSpec{
@@ -12,7 +13,7 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       return [vehicle]() -> int {
         const kart::VehicleParams v = kart::load_vehicle_file(*vehicle);
         std::printf("%s: ok (%s, wheelbase %.3f m, steering limit %.1f deg)\n", vehicle->c_str(), v.name.c_str(),
-                    v.wheelbase_m, v.max_steering_rad * 180.0 / 3.14159265358979);
+                    v.wheelbase_m, kart::rad_to_deg(v.max_steering_rad));
         return 0;
       };
     }});

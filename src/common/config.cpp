@@ -1,3 +1,4 @@
+#include "kart/common/angles.hpp"
 #include "kart/common/config.hpp"
 
 #include <fstream>
@@ -66,7 +67,6 @@ Reader Reader::from_file(const std::string& path, const std::vector<std::string>
 bool Reader::has(const std::string& key) const { return node_ && node_[key].IsDefined() && !node_[key].IsNull(); }
 
 void Reader::get_deg_as_rad(const std::string& key, double& value_rad) {
-  constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
   double deg = value_rad / kDegToRad;
   get(key, deg);
   value_rad = deg * kDegToRad;

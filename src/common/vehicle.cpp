@@ -1,10 +1,10 @@
+#include "kart/common/angles.hpp"
 #include "kart/common/vehicle.hpp"
 
 #include <cmath>
 
 namespace kart {
 namespace {
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 }
 
 void VehicleParams::validate() const {

@@ -1,3 +1,4 @@
+#include "kart/common/angles.hpp"
 #include "kart/control/stop_path.hpp"
 
 #include <algorithm>
@@ -68,7 +69,7 @@ void StopPathFollower::on_odometry(double speed_mps, double steering_rad, std::i
       const double mid = pose_.yaw_rad + 0.5 * yaw_rate * dt;
       pose_.x_m += v * std::cos(mid) * dt;
       pose_.y_m += v * std::sin(mid) * dt;
-      pose_.yaw_rad = std::remainder(pose_.yaw_rad + yaw_rate * dt, 2.0 * M_PI);
+      pose_.yaw_rad = wrap_pi(pose_.yaw_rad + yaw_rate * dt);
       pose_.stamp_ns = now_ns;
     }
   }
@@ -93,7 +94,7 @@ std::optional<OdomPose> StopPathFollower::pose_at(std::int64_t stamp_ns) const {
   p.stamp_ns = stamp_ns;
   p.x_m = a.x_m + f * (b.x_m - a.x_m);
   p.y_m = a.y_m + f * (b.y_m - a.y_m);
-  p.yaw_rad = a.yaw_rad + f * std::remainder(b.yaw_rad - a.yaw_rad, 2.0 * M_PI);
+  p.yaw_rad = a.yaw_rad + f * wrap_pi(b.yaw_rad - a.yaw_rad);
   return p;
 }
 

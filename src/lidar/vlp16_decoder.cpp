@@ -1,3 +1,4 @@
+#include "kart/common/angles.hpp"
 #include "kart/lidar/vlp16_decoder.hpp"
 
 #include <cmath>
@@ -8,7 +9,7 @@
 namespace kart::lidar {
 namespace {
 
-constexpr double kCdegToRad = 3.14159265358979323846 / 18000.0;
+constexpr double kCdegToRad = kPi / 18000.0;
 constexpr int kFullTurnCdeg = 36000;
 constexpr std::uint32_t kHourUs = 3600u * 1000000u;
 

@@ -1,3 +1,4 @@
+#include "kart/common/angles.hpp"
 #include "kart/lidar/vlp16_packet.hpp"
 
 #include <cmath>
@@ -7,7 +8,6 @@
 namespace kart::lidar::vlp16 {
 namespace {
 
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
 // VLP-16 user manual, laser firing order with elevation (deg) and vertical correction (mm). The correction is the
 // height of the laser's origin above the optical centre: it is added to z. Lower beams start higher, so that the

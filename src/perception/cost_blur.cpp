@@ -16,12 +16,13 @@
 #include <array>
 #include <cmath>
 
+#include "kart/common/angles.hpp"
+
 #include "stages.hpp"
 
 namespace kart::perception::detail {
 namespace {
 
-constexpr double kTwoPi = 6.283185307179586;
 constexpr int kMaxCones = 256;
 // The spacing estimate looks for a cone's two neighbours along its boundary among its nearest few cones, and takes
 // two cones as opposite when they are more than 140 deg apart as seen from it (a boundary bending at 2 m spacing

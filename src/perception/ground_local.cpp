@@ -4,11 +4,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "kart/common/angles.hpp"
+
 #include "stages.hpp"
 
 namespace kart::perception::detail {
 namespace {
-constexpr float kTwoPi = 6.28318530717958647692f;
+constexpr float kTwoPiF = static_cast<float>(kTwoPi);
 }  // namespace
 
 LocalGround::LocalGround(const LocalGroundParams& params) : params_(params) {
@@ -86,8 +88,8 @@ void LocalGround::fit(const Eigen::Vector3f* pts, const float* h, std::size_t n,
   for (std::size_t j = 0; j < n; ++j) {
     const float dx = pts[j].x() - lidar_xy.x(), dy = pts[j].y() - lidar_xy.y();
     float a = std::atan2(dy, dx);
-    if (a < 0.f) a += kTwoPi;
-    const int s = std::min(S - 1, static_cast<int>(a / kTwoPi * static_cast<float>(S)));
+    if (a < 0.f) a += kTwoPiF;
+    const int s = std::min(S - 1, static_cast<int>(a / kTwoPiF * static_cast<float>(S)));
     const int z = std::min(Z - 1, static_cast<int>(std::sqrt(dx * dx + dy * dy) / zone));
     const auto b = static_cast<std::uint16_t>(s * Z + z);
     bin_[j] = b;
@@ -98,7 +100,7 @@ void LocalGround::fit(const Eigen::Vector3f* pts, const float* h, std::size_t n,
     // The tangent: the ground of the last bin fitted along the sector (the first zone's plane to begin with). A bin
     // that shows no ground (a ring passes every few metres far out) leaves it as it was for the next one.
     Eigen::Vector3f tangent = Eigen::Vector3f::Zero();
-    const float mid_az = (static_cast<float>(s) + 0.5f) * kTwoPi / static_cast<float>(S);
+    const float mid_az = (static_cast<float>(s) + 0.5f) * kTwoPiF / static_cast<float>(S);
     for (int z = 0; z < Z; ++z) {
       const std::size_t b = static_cast<std::size_t>(s * Z + z);
       if (z == 0) {

@@ -1,3 +1,4 @@
+#include "kart/common/angles.hpp"
 #include "kart/perception/params.hpp"
 
 #include <cmath>
@@ -5,7 +6,6 @@
 
 namespace kart::perception {
 namespace {
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 }
 
 const char* to_string(Mode mode) { return mode == Mode::paper ? "paper" : "fast"; }

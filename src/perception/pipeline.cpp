@@ -1,4 +1,5 @@
 // The perception pipeline: crop -> ground -> flatten -> blur, each timed; bad input gives a marked grid.
+#include "kart/common/angles.hpp"
 #include "kart/perception/pipeline.hpp"
 
 #include <algorithm>
@@ -18,7 +19,7 @@ constexpr int kPlaneFallbackFrames = 10;
 // Seconds per revolution until a cloud's point times measure it: a VLP-16 at its default 600 rpm.
 constexpr double kDefaultScanPeriodS = 0.1;
 // Registration corrections below a quarter cell and this turn are the cells' quantisation (register_memory).
-constexpr double kRegisterMinTurnRad = 0.1 * 3.14159265358979323846 / 180.0;
+constexpr double kRegisterMinTurnRad = deg_to_rad(0.1);
 
 enum class Cls : std::uint8_t { ground, obstacle, below, above, isolated };
 }  // namespace
@@ -173,7 +174,7 @@ struct Pipeline::Impl {
   double blind_radius(double lidar_height_m) const {
     const double h = lidar_height_m - params.memory.min_obstacle_height_m;
     if (!(h > 0.0)) return 0.0;
-    return h / std::tan(-params.memory.lowest_beam_deg * 3.14159265358979323846 / 180.0) + params.memory.margin_m;
+    return h / std::tan(deg_to_rad(-params.memory.lowest_beam_deg)) + params.memory.margin_m;
   }
 
   // Moves the memory into this cloud's base frame: the kart's odometry, averaged over the two clouds, integrated over

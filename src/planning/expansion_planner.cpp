@@ -1,3 +1,4 @@
+#include "kart/common/angles.hpp"
 #include "kart/planning/expansion_planner.hpp"
 
 #include <algorithm>
@@ -168,7 +169,7 @@ void turning_expansion_plan(const CostGrid& grid, Cell start, const ExpansionPar
   const int half = params.check_width_cells / 2;
   const int uc = params.unknown_cost;
   auto cost_at = [&](int r, int c) { return grid.inside(r, c) ? planning_cost(grid.at(r, c), uc) : uc; };
-  const double tan_turn = std::tan(params.turn_angle_deg * M_PI / 180.0);
+  const double tan_turn = std::tan(deg_to_rad(params.turn_angle_deg));
   // Sum of the costs of the next turn_probe_cells cells straight along (dr, dc); -1 if that leaves the grid.
   auto probe = [&](const Cell& from, int dr, int dc) -> long {
     long sum = 0;

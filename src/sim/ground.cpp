@@ -1,3 +1,4 @@
+#include "kart/common/angles.hpp"
 #include "kart/sim/ground.hpp"
 
 #include <algorithm>
@@ -6,7 +7,6 @@
 
 namespace kart::sim {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 }  // namespace
 
 double GroundSurface::height_at(double x_m, double y_m) const {
@@ -113,8 +113,8 @@ GroundSurface load_ground(config::Reader& g, double& hill_at_m) {
                        "must be below 26.5 deg");
   config::require_that(std::isfinite(slope_y_deg) && std::abs(slope_y_deg) < 26.5, "ground", "slope_y_deg",
                        "must be below 26.5 deg");
-  s.slope_x = std::tan(slope_x_deg * kPi / 180.0);
-  s.slope_y = std::tan(slope_y_deg * kPi / 180.0);
+  s.slope_x = std::tan(deg_to_rad(slope_x_deg));
+  s.slope_y = std::tan(deg_to_rad(slope_y_deg));
   hill_at_m = std::numeric_limits<double>::quiet_NaN();
   if (g.has("hill")) {
     auto h = g.child("hill");

@@ -1,3 +1,4 @@
+#include "kart/common/angles.hpp"
 #include "kart/sim/kart_model.hpp"
 
 #include <algorithm>
@@ -8,13 +9,7 @@
 namespace kart::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
-double wrap_angle(double a) {
-  a = std::fmod(a + kPi, 2.0 * kPi);
-  if (a < 0.0) a += 2.0 * kPi;
-  return a - kPi;
-}
 
 bool finite(const ActuatorCommand& c) {
   return std::isfinite(c.steering_rad) && std::isfinite(c.speed_mps) && std::isfinite(c.brake);
@@ -56,7 +51,7 @@ KartModel::KartModel(const VehicleParams& vehicle, const KartModelParams& params
 void KartModel::reset(const Pose2& pose_map, double speed_mps, double time_s) {
   state_ = KartState{};
   state_.pose_map = pose_map;
-  state_.pose_map.yaw_rad = wrap_angle(pose_map.yaw_rad);
+  state_.pose_map.yaw_rad = wrap_pi(pose_map.yaw_rad);
   state_.speed_mps = std::clamp(std::isfinite(speed_mps) ? speed_mps : 0.0, 0.0, vehicle_.max_speed_mps);
   state_.time_s = time_s;
   course_rad_ = state_.pose_map.yaw_rad;
@@ -168,8 +163,8 @@ void KartModel::substep() {
   const double course_mid = course_rad_ + 0.5 * course_rate * h;
   state_.pose_map.x_m += v_mid * std::cos(course_mid) * h;
   state_.pose_map.y_m += v_mid * std::sin(course_mid) * h;
-  course_rad_ = wrap_angle(course_rad_ + course_rate * h);
-  state_.pose_map.yaw_rad = wrap_angle(course_rad_ - beta1);
+  course_rad_ = wrap_pi(course_rad_ + course_rate * h);
+  state_.pose_map.yaw_rad = wrap_pi(course_rad_ - beta1);
 
   state_.speed_mps = v1;
   state_.accel_mps2 = accel;
@@ -217,7 +212,7 @@ Pose2 KartModel::pose_at(double t_s) const {
   Pose2 p;
   p.x_m = a.pose.x_m + s * (b.pose.x_m - a.pose.x_m);
   p.y_m = a.pose.y_m + s * (b.pose.y_m - a.pose.y_m);
-  p.yaw_rad = wrap_angle(a.pose.yaw_rad + s * wrap_angle(b.pose.yaw_rad - a.pose.yaw_rad));
+  p.yaw_rad = wrap_pi(a.pose.yaw_rad + s * wrap_pi(b.pose.yaw_rad - a.pose.yaw_rad));
   return p;
 }
 

@@ -1,3 +1,4 @@
+#include "kart/common/angles.hpp"
 #include "kart/sim/lidar_sim.hpp"
 
 #include <algorithm>
@@ -12,9 +13,6 @@ namespace {
 
 namespace vlp = lidar::vlp16;
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kTwoPi = 2.0 * kPi;
-constexpr double kDegToRad = kPi / 180.0;
 constexpr int kBuckets = 720;  // 0.5 deg azimuth buckets in the map frame
 constexpr double kBucketRad = kTwoPi / kBuckets;
 constexpr double kSequenceS = vlp::kFiringSequencePeriodUs * 1e-6;
@@ -23,11 +21,6 @@ constexpr double kHourUs = 3600.0 * 1e6;
 // Extra horizontal margin for culling: the lasers' vertical offsets tilted with the kart, and rounding.
 constexpr double kCullMarginM = 0.05;
 
-double wrap_pi(double a) {
-  a = std::fmod(a + kPi, kTwoPi);
-  if (a < 0.0) a += kTwoPi;
-  return a - kPi;
-}
 
 int floor_bucket(double angle_rad) { return static_cast<int>(std::floor(angle_rad / kBucketRad)); }
 

@@ -1,3 +1,4 @@
+#include "kart/common/angles.hpp"
 #include "kart/sim/track_generator.hpp"
 
 #include <algorithm>
@@ -7,7 +8,6 @@
 namespace kart::sim {
 namespace {
 
-constexpr double kTwoPi = 6.283185307179586;
 
 /// splitmix64: a small portable generator, so a seed gives the same track with every standard library.
 class Rng {
@@ -200,7 +200,7 @@ Track builtin_track() {
     double radius_m;   // arc radius
     double turn_rad;   // arc turn, positive left
   };
-  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  constexpr double kDeg = kDegToRad;
   auto layout = [&](double a_m, double e_m, double b_m) {
     return std::vector<Seg>{
         {a_m, 0, 0},          // main straight, east

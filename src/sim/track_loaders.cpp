@@ -1,3 +1,4 @@
+#include "kart/common/angles.hpp"
 #include "kart/sim/track_loaders.hpp"
 
 #include <yaml-cpp/yaml.h>
@@ -110,7 +111,7 @@ OrderedSide order_side(const std::vector<Point2>& all_pts, const Pose2& start, c
   std::vector<std::size_t> order{first};
   used[first] = 1;
   double hx = std::cos(start.yaw_rad), hy = std::sin(start.yaw_rad);
-  const double max_turn_cos = std::cos(110.0 * M_PI / 180.0);
+  const double max_turn_cos = std::cos(deg_to_rad(110.0));
   bool closed_by_walk = false;
   auto score_of = [&](const Point2& cur, const Point2& p, double* d_out) {
     const double d = dist(cur, p);

@@ -1,10 +1,11 @@
+#include "kart/common/angles.hpp"
 #include "kart/sim/world.hpp"
 
 #include <cmath>
 
 namespace kart::sim {
 namespace {
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kDeg = kDegToRad;
 }
 
 Eigen::Isometry3d MountError::true_mount(const Eigen::Isometry3d& configured) const {

@@ -1,3 +1,4 @@
+#include "kart/common/angles.hpp"
 #include "kart/viz/render.hpp"
 
 #include <opencv2/imgproc.hpp>
@@ -11,7 +12,6 @@ namespace {
 // Sub-pixel drawing: OpenCV takes fixed-point coordinates with this many fractional bits.
 constexpr int kShift = 4;
 constexpr double kShiftScale = 1 << kShift;
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 // The marker sizes, in metres, so they keep their meaning at any scale and resolution.
 constexpr double kKartLength_m = 1.2;
