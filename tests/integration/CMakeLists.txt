@@ -8,3 +8,5 @@ kart_add_gtest(NAME test_cli_errors SOURCES test_cli_errors.cpp LIBS kart_test_s
 # kart sim writes a recording in real time (LiDAR packets to a loopback port nobody reads), kart calibrate reads it.
 kart_add_gtest(NAME test_calibrate SOURCES test_calibrate.cpp LIBS kart_test_support
                LABELS "integration" TIMEOUT 300 ENV KART_DOMAIN_ID=13)
+# The participants' newest-sample mailbox (framework code, no processes).
+kart_add_gtest(NAME test_mailbox SOURCES test_mailbox.cpp LIBS kart_dds LABELS "unit" TIMEOUT 60)

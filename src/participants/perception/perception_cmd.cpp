@@ -8,12 +8,11 @@
 // starve the planner of fresh ones).
 #include <atomic>
 #include <cmath>
-#include <condition_variable>
 #include <mutex>
-#include <thread>
 
 #include "command.hpp"
 #include "framework/convert.hpp"
+#include "framework/mailbox.hpp"
 #include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
 #include "kart/common/clock.hpp"
@@ -37,17 +36,6 @@ struct Options {
   double max_cloud_age_s = 0.5;
   bool publish_nonground = false;
   dds::DdsOptions dds;
-};
-
-// One waiting cloud, replaced by a newer one: the worker always takes the newest.
-struct Mailbox {
-  std::mutex mutex;
-  std::condition_variable cv;
-  kart_bounded::msg::PointCloud2 pending;
-  SampleIdentity pending_id;
-  std::int64_t pending_stamp_ns = 0;
-  bool full = false;
-  std::uint64_t late = 0;  ///< replaced while waiting, or arrived stamped before the one waiting: dropped
 };
 
 int run(const Options& o) {
@@ -91,7 +79,8 @@ int run(const Options& o) {
         state_received_ns = clock::mono_ns();
       });
 
-  Mailbox box;
+  // One waiting cloud, replaced by a newer one: the worker always takes the newest ("late": the ones dropped).
+  dds::Mailbox<kart_bounded::msg::PointCloud2> box;
   std::atomic<std::uint64_t> too_old{0};
   // Outside the accepted age: counted as old, logged (rate-limited) by whichever thread saw it.
   const auto too_old_to_take = [&](std::int64_t stamp_ns, std::int64_t seq) {
@@ -107,28 +96,14 @@ int run(const Options& o) {
       [&](const kart_bounded::msg::PointCloud2& msg, const eprosima::fastdds::dds::SampleInfo& info) {
         const std::int64_t stamp_ns = dds::from_time(msg.header().stamp());
         if (too_old_to_take(stamp_ns, info.sample_identity.sequence_number().to64long())) return;
-        {
-          std::lock_guard<std::mutex> lock(box.mutex);
-          if (box.full) {
-            ++box.late;  // one of the two goes: the older
-            if (stamp_ns < box.pending_stamp_ns) return;
-          }
-          box.pending = msg;  // copies into the same buffers each time: no allocation once grown
-          box.pending_id = info.sample_identity;
-          box.pending_stamp_ns = stamp_ns;
-          box.full = true;
-        }
-        box.cv.notify_one();
+        box.put(msg, info.sample_identity, stamp_ns);
       },
       [](kart_bounded::msg::PointCloud2& sample) { dds::reserve(sample); });
 
   // Every cloud-sized buffer reserved for the largest revolution once: none moves as the clouds vary.
   kart_bounded::msg::PointCloud2 msg;
   dds::reserve(msg);
-  {
-    std::lock_guard<std::mutex> lock(box.mutex);
-    dds::reserve(box.pending);
-  }
+  box.prepare([](kart_bounded::msg::PointCloud2& pending) { dds::reserve(pending); });
   SampleIdentity id;
   PointCloud cloud;
   dds::reserve(cloud);
@@ -139,24 +114,18 @@ int run(const Options& o) {
   std::uint64_t frames = 0, bad_layout = 0, degraded = 0, remembered_total = 0, memory_resets = 0;
   std::int64_t last_report_ns = clock::mono_ns(), last_frame_ns = last_report_ns, last_silence_log_ns = 0;
   while (!dds::Shutdown::requested()) {
-    {
-      std::unique_lock<std::mutex> lock(box.mutex);
-      if (!box.cv.wait_for(lock, std::chrono::milliseconds(100), [&] { return box.full; })) {
-        // "No data this cycle" is not an error; the loop re-checks for shutdown. A long silence is said (every
-        // 5 s), with what the reader is matched to, so that a perception without grids shows whether clouds come.
-        const std::int64_t now = clock::mono_ns();
-        if (now - last_frame_ns > 2'000'000'000LL && now - last_silence_log_ns > 5'000'000'000LL) {
-          last_silence_log_ns = now;
-          KART_LOG_WARN(kLog, "no cloud processed for %.1f s (%d cloud writer(s) matched; %llu dropped as old, %llu lost in DDS)",
-                        static_cast<double>(now - last_frame_ns) * 1e-9, reader.matched(),
-                        static_cast<unsigned long long>(too_old.load()),
-                        static_cast<unsigned long long>(reader.samples_lost()));
-        }
-        continue;
+    if (!box.take(std::chrono::milliseconds(100), msg, id)) {
+      // "No data this cycle" is not an error; the loop re-checks for shutdown. A long silence is said (every
+      // 5 s), with what the reader is matched to, so that a perception without grids shows whether clouds come.
+      const std::int64_t now = clock::mono_ns();
+      if (now - last_frame_ns > 2'000'000'000LL && now - last_silence_log_ns > 5'000'000'000LL) {
+        last_silence_log_ns = now;
+        KART_LOG_WARN(kLog, "no cloud processed for %.1f s (%d cloud writer(s) matched; %llu dropped as old, %llu lost in DDS)",
+                      static_cast<double>(now - last_frame_ns) * 1e-9, reader.matched(),
+                      static_cast<unsigned long long>(too_old.load()),
+                      static_cast<unsigned long long>(reader.samples_lost()));
       }
-      std::swap(msg, box.pending);
-      id = box.pending_id;
-      box.full = false;
+      continue;
     }
     const char* reason = "";
     if (!dds::from_msg(msg, cloud, &reason)) {
@@ -197,11 +166,7 @@ int run(const Options& o) {
     last_frame_ns = now;
     if (now - last_report_ns > 5'000'000'000LL) {
       last_report_ns = now;
-      std::uint64_t late;
-      {
-        std::lock_guard<std::mutex> lock(box.mutex);
-        late = box.late;
-      }
+      const std::uint64_t late = box.dropped();
       KART_LOG_INFO(kLog,
                     "%llu frames, last %.2f ms (ground %.2f, blur %.2f), %zu points, sigma %.2f/%.2f m; dropped: "
                     "%llu late, %llu old, %llu bad layout, %llu lost in DDS; %llu degraded; memory: %zu cells "
@@ -216,7 +181,7 @@ int run(const Options& o) {
     }
   }
   KART_LOG_INFO(kLog, "stopping after %llu frames (%llu late frames dropped)", static_cast<unsigned long long>(frames),
-                static_cast<unsigned long long>(box.late));
+                static_cast<unsigned long long>(box.dropped()));
   (void)reader;
   (void)state_reader;
   return 0;

@@ -2,12 +2,14 @@
 // planner (expansion planner, pure pursuit, speed policy, dead-end safety) once per grid, and writes rt/kart/cmd
 // (stamped with the source cloud's stamp, and naming the source cloud's sample so the driver can trace it), the
 // path and the goal. It never derives a command from a grid it rejected (malformed, stale, untrusted): those frames
-// are answered with a controlled stop. When it shuts down it asks the driver to stop.
+// are answered with a controlled stop. When it shuts down it asks the driver to stop. The grids reach its worker
+// (this participant's main thread) through a newest-sample mailbox, as the clouds reach perception's.
 #include <cmath>
 #include <mutex>
 
 #include "command.hpp"
 #include "framework/convert.hpp"
+#include "framework/mailbox.hpp"
 #include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
 #include "kart/common/clock.hpp"
@@ -78,97 +80,97 @@ int run(const Options& o) {
         state.stamp_ns = dds::from_time(m.header().stamp());
       });
 
-  std::mutex plan_mutex;  // the grid callback runs on Fast DDS's thread; keep frames strictly one at a time
+  // The grids go through a mailbox to this thread (the newest waits; an older one is dropped as late): the
+  // planner never runs on Fast DDS's thread, and a slow frame never holds up the reader.
+  dds::Mailbox<kart_bounded::msg::OccupancyGrid> grids;
+  auto grid_reader = participant.make_reader<dds::GridTraits>(
+      dds::topic::kCostmap, dds::type_name::kOccupancyGrid, dds::profile::kLargeReader,
+      [&](const kart_bounded::msg::OccupancyGrid& m, const eprosima::fastdds::dds::SampleInfo& info) {
+        grids.put(m, info.related_sample_identity, dds::from_time(m.header().stamp()));
+      });
+
+  kart_bounded::msg::OccupancyGrid m;
+  SampleIdentity source;
   CostGrid grid;
   ackermann_msgs::msg::AckermannDriveStamped cmd;
   nav_msgs::msg::Path path;
   geometry_msgs::msg::PointStamped goal;
   std::uint64_t frames = 0, malformed = 0, stops = 0, stale = 0;
   std::int64_t last_report_ns = clock::mono_ns();
-  auto grid_reader = participant.make_reader<dds::GridTraits>(
-      dds::topic::kCostmap, dds::type_name::kOccupancyGrid, dds::profile::kLargeReader,
-      [&](const kart_bounded::msg::OccupancyGrid& m, const eprosima::fastdds::dds::SampleInfo& info) {
-        std::lock_guard<std::mutex> lock(plan_mutex);
-        const SampleIdentity source = info.related_sample_identity;
-        const char* reason = "";
-        if (!dds::from_msg(m, grid, &reason)) {
-          // A grid whose sizes or geometry are wrong: the planner gets an empty grid of no cells and stops.
-          ++malformed;
-          KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "grid rejected: %s", reason);
-          grid.rows = grid.cols = 0;
-          grid.cost.clear();
-          grid.quality = GridQuality::empty;
-          grid.stamp_ns = dds::from_time(m.header().stamp());
-        }
-        grid.seq = static_cast<std::uint32_t>(source.sequence_number().to64long());
-        planning::VehicleStateInput s;
-        {
-          std::lock_guard<std::mutex> state_lock(state_mutex);
-          s = state;
-        }
-        const std::int64_t now_ns = clock::wall_ns();
-        const planning::PlanOutput& out = planner.step(grid, s, now_ns);
-        ++frames;
-        stops += out.stop ? 1 : 0;
-        stale += out.stop_reason == planning::StopReason::grid_stale ? 1 : 0;
-        cmd.header().stamp(dds::to_time(grid.stamp_ns));  // the source cloud's stamp
-        cmd.header().frame_id("base");
-        cmd.drive().steering_angle(static_cast<float>(out.steering_rad));
-        cmd.drive().speed(static_cast<float>(out.speed_mps));
-        cmd.drive().acceleration(static_cast<float>(out.accel_mps2));
-        cmd.drive().steering_angle_velocity(0.f);
-        cmd.drive().jerk(0.f);
-        cmd_writer.write(cmd, source);
-        if (out.stop)
-          KART_LOG_RATE_LIMITED(log::Level::info, kLog, "frame %u: stopping: %s %s", grid.seq, out.stop_reason_text,
-                                out.stop_detail.data());
-        if (out.has_path) {
-          path.header().stamp(dds::to_time(grid.stamp_ns));
-          path.header().frame_id("base");
-          path.poses().resize(out.path_base.size());
-          for (std::size_t i = 0; i < out.path_base.size(); ++i) {
-            auto& p = path.poses()[i];
-            p.header() = path.header();
-            p.pose().position().x(out.path_base[i].x_m);
-            p.pose().position().y(out.path_base[i].y_m);
-            p.pose().orientation().w(1.0);
-          }
-          path_writer.write(path, source);
-          goal.header() = path.header();
-          goal.point().x(out.goal_base.x_m);
-          goal.point().y(out.goal_base.y_m);
-          goal_writer.write(goal, source);
-        }
-        const std::int64_t mono = clock::mono_ns();
-        if (mono - last_report_ns > 5'000'000'000LL) {
-          last_report_ns = mono;
-          KART_LOG_INFO(kLog, "%llu frames, %llu answered with a stop, %llu malformed; last: %.2f m/s, %.3f rad",
-                        static_cast<unsigned long long>(frames), static_cast<unsigned long long>(stops),
-                        static_cast<unsigned long long>(malformed), out.speed_mps, out.steering_rad);
-        }
-      });
+  // One grid: the command, the path and the goal it gives.
+  const auto plan = [&] {
+    const char* reason = "";
+    if (!dds::from_msg(m, grid, &reason)) {
+      // A grid whose sizes or geometry are wrong: the planner gets an empty grid of no cells and stops.
+      ++malformed;
+      KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "grid rejected: %s", reason);
+      grid.rows = grid.cols = 0;
+      grid.cost.clear();
+      grid.quality = GridQuality::empty;
+      grid.stamp_ns = dds::from_time(m.header().stamp());
+    }
+    grid.seq = static_cast<std::uint32_t>(source.sequence_number().to64long());
+    planning::VehicleStateInput s;
+    {
+      std::lock_guard<std::mutex> state_lock(state_mutex);
+      s = state;
+    }
+    const std::int64_t now_ns = clock::wall_ns();
+    const planning::PlanOutput& out = planner.step(grid, s, now_ns);
+    ++frames;
+    stops += out.stop ? 1 : 0;
+    stale += out.stop_reason == planning::StopReason::grid_stale ? 1 : 0;
+    cmd.header().stamp(dds::to_time(grid.stamp_ns));  // the source cloud's stamp
+    cmd.header().frame_id("base");
+    cmd.drive().steering_angle(static_cast<float>(out.steering_rad));
+    cmd.drive().speed(static_cast<float>(out.speed_mps));
+    cmd.drive().acceleration(static_cast<float>(out.accel_mps2));
+    cmd.drive().steering_angle_velocity(0.f);
+    cmd.drive().jerk(0.f);
+    cmd_writer.write(cmd, source);
+    if (out.stop)
+      KART_LOG_RATE_LIMITED(log::Level::info, kLog, "frame %u: stopping: %s %s", grid.seq, out.stop_reason_text,
+                            out.stop_detail.data());
+    if (out.has_path) {
+      path.header().stamp(dds::to_time(grid.stamp_ns));
+      path.header().frame_id("base");
+      path.poses().resize(out.path_base.size());
+      for (std::size_t i = 0; i < out.path_base.size(); ++i) {
+        auto& p = path.poses()[i];
+        p.header() = path.header();
+        p.pose().position().x(out.path_base[i].x_m);
+        p.pose().position().y(out.path_base[i].y_m);
+        p.pose().orientation().w(1.0);
+      }
+      path_writer.write(path, source);
+      goal.header() = path.header();
+      goal.point().x(out.goal_base.x_m);
+      goal.point().y(out.goal_base.y_m);
+      goal_writer.write(goal, source);
+    }
+    const std::int64_t mono = clock::mono_ns();
+    if (mono - last_report_ns > 5'000'000'000LL) {
+      last_report_ns = mono;
+      KART_LOG_INFO(kLog, "%llu frames, %llu answered with a stop, %llu malformed; last: %.2f m/s, %.3f rad",
+                    static_cast<unsigned long long>(frames), static_cast<unsigned long long>(stops),
+                    static_cast<unsigned long long>(malformed), out.speed_mps, out.steering_rad);
+    }
+  };
 
-  // The counters once every 10 s from here, not from the grid callback, so that they are printed also when no grid
-  // comes (a long run reads its drop counts from these lines).
+  // The counters once every 10 s, also when no grid comes (a long run reads its drop counts from these lines).
   std::int64_t last_counters_ns = clock::mono_ns();
-  while (!dds::Shutdown::wait_for(std::chrono::milliseconds(200))) {
+  while (!dds::Shutdown::requested()) {
+    if (grids.take(std::chrono::milliseconds(200), m, source)) plan();
     const std::int64_t mono = clock::mono_ns();
     if (mono - last_counters_ns < 10'000'000'000LL) continue;
     last_counters_ns = mono;
-    std::uint64_t n = 0, n_stops = 0, n_stale = 0, n_malformed = 0;
-    {
-      std::lock_guard<std::mutex> lock(plan_mutex);
-      n = frames;
-      n_stops = stops;
-      n_stale = stale;
-      n_malformed = malformed;
-    }
     KART_LOG_INFO(kLog, "counters: %llu grids, %llu answered with a stop; dropped: %llu stale, %llu malformed, "
-                  "%llu grids and %llu states lost in DDS",
-                  static_cast<unsigned long long>(n), static_cast<unsigned long long>(n_stops),
-                  static_cast<unsigned long long>(n_stale), static_cast<unsigned long long>(n_malformed),
+                  "%llu grids and %llu states lost in DDS, %llu late",
+                  static_cast<unsigned long long>(frames), static_cast<unsigned long long>(stops),
+                  static_cast<unsigned long long>(stale), static_cast<unsigned long long>(malformed),
                   static_cast<unsigned long long>(grid_reader.samples_lost()),
-                  static_cast<unsigned long long>(state_reader.samples_lost()));
+                  static_cast<unsigned long long>(state_reader.samples_lost()),
+                  static_cast<unsigned long long>(grids.dropped()));
   }
   // Going away: tell the driver to brake now rather than let its watchdog notice the silence.
   kart_msgs::msg::DriverRequest stop;
