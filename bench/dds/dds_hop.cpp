@@ -37,6 +37,7 @@
 #include <sstream>
 #include <thread>
 
+#include "dds_options.hpp"
 #include "framework/convert.hpp"
 #include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
@@ -517,7 +518,7 @@ int main(int argc, char** argv) {
   app.add_option("--stall-s", o.stall_s, "a reply later than this counts as lost")->check(CLI::Range(0.001, 10.0));
   app.add_option("--timeout-s", o.timeout_s, "bound on the whole run")->check(CLI::Range(1.0, 3600.0));
   app.add_option("--out", o.out, "write the figures here (JSON)");
-  kart::dds::add_dds_options(app, o.dds);
+  kart::cli::add_dds_options(app, o.dds);
   CLI11_PARSE(app, argc, argv);
   std::string command;
   for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);

@@ -24,6 +24,7 @@
 #include <thread>
 
 #include "command.hpp"
+#include "dds_options.hpp"
 #include "framework/convert.hpp"
 #include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
@@ -500,6 +501,6 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
                      "override the watchdog timeout (lockstep simulation, where wall-clock gaps do not move the kart)");
       sub.add_option("--max-command-age-s", o->max_command_age_s, "override the oldest command accepted");
       sub.add_flag("--no-can", o->no_can, "run only the LiDAR side");
-      kart::dds::add_dds_options(sub, o->dds);
+      kart::cli::add_dds_options(sub, o->dds);
       return [o]() -> int { return kart::driver_participant::run(*o); };
     }});

@@ -5,7 +5,6 @@
 //
 // Profiles file: --dds-profiles FILE, else FASTRTPS_DEFAULT_PROFILES_FILE, else profiles/dds/single_host.xml.
 // Placeholders @KART_...@ in the file are filled in before Fast DDS reads it (see expand_placeholders).
-#include <CLI/CLI.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -47,9 +46,7 @@ struct DdsOptions {
   std::string identity;                      ///< security identity; empty: the participant's role (default_identity)
 };
 
-/// Adds --dds-profiles, --dds-participant-profile, --domain, --dds-interface, --discovery-server, --dds-security and
-/// --dds-identity.
-void add_dds_options(CLI::App& app, DdsOptions& options);
+/// (The command-line flags that fill these are src/cli/dds_options.hpp's.)
 
 /// The DDS domain the options select (--domain, else KART_DOMAIN_ID, else ROS_DOMAIN_ID, else 0).
 int domain_of(const DdsOptions& options);

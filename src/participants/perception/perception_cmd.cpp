@@ -11,6 +11,7 @@
 #include <mutex>
 
 #include "command.hpp"
+#include "dds_options.hpp"
 #include "framework/convert.hpp"
 #include "framework/mailbox.hpp"
 #include "framework/shutdown.hpp"
@@ -204,6 +205,6 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
           ->capture_default_str();
       sub.add_flag("--publish-nonground", o->publish_nonground, "also publish the obstacle points on " +
                                                                     std::string(kart::dds::topic::kPointsNonGround));
-      kart::dds::add_dds_options(sub, o->dds);
+      kart::cli::add_dds_options(sub, o->dds);
       return [o]() -> int { return kart::perception_participant::run(*o); };
     }});

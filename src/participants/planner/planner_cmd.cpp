@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "command.hpp"
+#include "dds_options.hpp"
 #include "framework/convert.hpp"
 #include "framework/mailbox.hpp"
 #include "framework/shutdown.hpp"
@@ -199,6 +200,6 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       sub.add_option("--with", o->with, "additions to --mode paper, comma-separated (see below)");
       sub.footer(kart::method::help_text());
       sub.add_option("--max-grid-age-s", o->max_grid_age_s, "override the oldest grid a command may come from");
-      kart::dds::add_dds_options(sub, o->dds);
+      kart::cli::add_dds_options(sub, o->dds);
       return [o]() -> int { return kart::planner_participant::run(*o); };
     }});

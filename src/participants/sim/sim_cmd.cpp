@@ -14,6 +14,7 @@
 #include <memory>
 
 #include "command.hpp"
+#include "dds_options.hpp"
 #include "framework/convert.hpp"
 #include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
@@ -368,7 +369,7 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
           ->check(CLI::Range(0.0, 3600.0));
       sub.add_option("--trace", o->trace,
                      "write the kart's state every 10 ms of sim time to this CSV (wall clock, pose, speed, command)");
-      kart::dds::add_dds_options(sub, o->dds);
+      kart::cli::add_dds_options(sub, o->dds);
       sub.footer(kart::sim::run_exit_help());
       return [o]() -> int { return kart::simulation::run(*o); };
     }});

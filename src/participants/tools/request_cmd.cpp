@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "command.hpp"
+#include "dds_options.hpp"
 #include "framework/convert.hpp"
 #include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
@@ -80,6 +81,6 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       sub.add_option("kind", o->kind, "stop or rearm")->required()->check(CLI::IsMember({"stop", "rearm"}));
       sub.add_option("--reason", o->reason, "logged by the driver")->capture_default_str();
       sub.add_option("--timeout-s", o->timeout_s, "wait this long for the driver")->capture_default_str();
-      kart::dds::add_dds_options(sub, o->dds);
+      kart::cli::add_dds_options(sub, o->dds);
       return [o]() -> int { return kart::dds::run_request(*o); };
     }});

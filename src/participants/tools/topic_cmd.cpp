@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "dds_options.hpp"
 #include "framework/convert.hpp"
 #include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
@@ -457,7 +458,7 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
         s->add_option("topic", o->topic, "DDS topic name, e.g. rt/kart/cmd")->required();
         s->add_option("--count", o->count, "samples to send / to wait for (0: until stopped)")->capture_default_str();
         s->add_option("--timeout-s", o->timeout_s, "give up after this long")->capture_default_str();
-        kart::dds::add_dds_options(*s, o->dds);
+        kart::cli::add_dds_options(*s, o->dds);
       }
       pub->add_option("--size", o->size, "points (cloud), cells (grid) or poses (path) per sample")->capture_default_str();
       pub->add_option("--rate-hz", o->rate_hz, "publishing rate")->capture_default_str()->check(CLI::Range(0.1, 10000.0));

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "command.hpp"
+#include "dds_options.hpp"
 #include "framework/participant.hpp"
 #include "framework/shutdown.hpp"
 #include "kart/common/log.hpp"
@@ -191,7 +192,7 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       sub.add_option("--config-dir", o->config_dir, "folder with lidar/perception/planner/can/sim.yaml");
       sub.add_option("--timeout-s", o->timeout_s, "stop the simulation after this much wall-clock time");
       sub.add_option("--sim-arg", o->sim_extra, "pass an extra argument to `kart sim` (repeatable)");
-      kart::dds::add_dds_options(sub, o->dds);
+      kart::cli::add_dds_options(sub, o->dds);
       sub.footer(kart::method::help_text() + "With --sim the simulator's exit code is kart up's. " +
                  kart::sim::run_exit_help());
       return [o]() -> int { return kart::up::run(*o); };

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "dds_options.hpp"
 #include "framework/convert.hpp"
 #include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
@@ -319,6 +320,6 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       sub.add_option("--timeout-s", o->timeout_s, "stop after this long (with --max-frames unmet: exit 3); 0: never")
           ->capture_default_str()
           ->check(CLI::NonNegativeNumber);
-      kart::dds::add_dds_options(sub, o->dds);
+      kart::cli::add_dds_options(sub, o->dds);
       return [o]() -> int { return kart::view::run(*o); };
     }});
