@@ -19,26 +19,6 @@ std::uint8_t stop_state_of(WatchdogState s) {
 }
 }  // namespace
 
-const char* to_string(CommandVerdict v) {
-  switch (v) {
-    case CommandVerdict::accepted: return "accepted";
-    case CommandVerdict::foreign: return "not derived from this driver's clouds";
-    case CommandVerdict::ahead_of_clouds: return "ahead of the newest cloud sent";
-    case CommandVerdict::rejected: return "rejected by the watchdog";
-  }
-  return "?";
-}
-
-const char* to_string(RequestVerdict v) {
-  switch (v) {
-    case RequestVerdict::stopped: return "stopped";
-    case RequestVerdict::rearm_answered: return "re-arm answered by the watchdog";
-    case RequestVerdict::wrong_trip_count: return "re-arm names another trip";
-    case RequestVerdict::unknown_kind: return "unknown request kind";
-  }
-  return "?";
-}
-
 const char* to_string(StopSteering s) {
   switch (s) {
     case StopSteering::none: return "none";
@@ -100,12 +80,12 @@ CommandResult Supervisor::on_command(const CommandIn& c, std::int64_t now_mono_n
   }
   // A command naming a cloud not sent yet is forged or corrupt; taken as new, it would also make every real
   // command after it look old (and so stop the kart) until the clouds caught up with its number.
-  if (c.source.checked && c.source.cloud_seq > c.source.newest_cloud_seq) {
+  if (c.source.checked && c.sequence > c.source.newest_cloud_seq) {
     ++stats_.commands_rejected;
     ++stats_.rejected_ahead;
     result.verdict = CommandVerdict::ahead_of_clouds;
     KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "command rejected: it names cloud %lld, the newest sent is %lld",
-                          static_cast<long long>(c.source.cloud_seq),
+                          static_cast<long long>(c.sequence),
                           static_cast<long long>(c.source.newest_cloud_seq));
     return result;
   }
@@ -119,18 +99,19 @@ CommandResult Supervisor::on_command(const CommandIn& c, std::int64_t now_mono_n
                                  : 0.0;
   a.command.mode = can::DriveMode::autonomous;
   a.command.stop_request = false;
-  a.command.source_seq = static_cast<std::uint8_t>(c.sequence & 0xFF);
-  a.sequence = c.sequence;
+  const auto seq = static_cast<std::uint32_t>(c.sequence);  // the watchdog's sequences are 32-bit
+  a.command.source_seq = static_cast<std::uint8_t>(seq & 0xFF);
+  a.sequence = seq;
   a.source_age_s = result.age_s;
   result.rejection = watchdog_.on_command(a);
   if (result.rejection != Rejection::none) {
     ++stats_.commands_rejected;
     result.verdict = CommandVerdict::rejected;
-    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "command %u rejected: %s (age %.3f s)", c.sequence,
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "command %u rejected: %s (age %.3f s)", seq,
                           to_string(result.rejection), result.age_s);
     return result;
   }
-  last_seq_ = c.sequence;
+  last_seq_ = seq;
   have_seq_ = true;
   return result;
 }

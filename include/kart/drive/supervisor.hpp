@@ -45,11 +45,10 @@ struct DriveParams {
 /// Reads the `can:` map (unknown keys rejected) and validates it.
 DriveParams load_drive_params(config::Reader& reader);
 
-/// The cloud a command answers, as its sample says, and what the driver has sent.
+/// Where the cloud a command answers came from, and what the driver has sent.
 struct CommandSource {
   bool checked = false;          ///< the driver publishes the clouds here: the two checks below apply
   bool from_own_clouds = true;   ///< the cloud was written by this driver
-  std::int64_t cloud_seq = 0;    ///< that cloud's sequence number (the command's own sequence)
   std::int64_t newest_cloud_seq = 0;  ///< the newest cloud this driver has sent (or is sending)
 };
 
@@ -59,12 +58,11 @@ struct CommandIn {
   double speed_mps = 0.0;
   double acceleration_mps2 = 0.0;  ///< negative with speed 0: a stop at that deceleration
   std::int64_t stamp_wall_ns = 0;  ///< the command's stamp: the time of the cloud it answers
-  std::uint32_t sequence = 0;      ///< the cloud's sequence number
+  std::int64_t sequence = 0;       ///< the cloud's sequence number (its sample's)
   CommandSource source;
 };
 
 enum class CommandVerdict : std::uint8_t { accepted, foreign, ahead_of_clouds, rejected };
-const char* to_string(CommandVerdict verdict);
 
 struct CommandResult {
   CommandVerdict verdict = CommandVerdict::accepted;
@@ -77,7 +75,6 @@ enum class RequestKind : std::uint8_t { stop = 1, rearm = 2 };
 
 /// rearm_answered: the watchdog answered (RequestResult::rearm); wrong_trip_count: refused before it.
 enum class RequestVerdict : std::uint8_t { stopped, rearm_answered, wrong_trip_count, unknown_kind };
-const char* to_string(RequestVerdict verdict);
 
 struct RequestResult {
   RequestVerdict verdict = RequestVerdict::unknown_kind;

@@ -218,11 +218,10 @@ class KartSide {
     c.speed_mps = m.drive().speed();
     c.acceleration_mps2 = m.drive().acceleration();
     c.stamp_wall_ns = dds::from_time(m.header().stamp());
-    c.sequence = static_cast<std::uint32_t>(source.sequence_number().to64long());
+    c.sequence = static_cast<std::int64_t>(source.sequence_number().to64long());
     if (expect_source_) {
       c.source.checked = true;
       c.source.from_own_clouds = source.writer_guid() == cloud_writer_;
-      c.source.cloud_seq = static_cast<std::int64_t>(source.sequence_number().to64long());
       c.source.newest_cloud_seq = newest_cloud_seq_();
     }
     std::lock_guard<std::mutex> lock(mutex_);

@@ -104,9 +104,10 @@ TEST(Supervisor, CommandsNotAnsweringThisDriversCloudsAreRefusedAndNeverKeepTheK
   CommandIn foreign;
   foreign.speed_mps = 5.0;
   foreign.sequence = seq;
-  foreign.source = CommandSource{true, false, seq, seq};
+  foreign.source = CommandSource{true, false, seq};
   CommandIn ahead = foreign;
-  ahead.source = CommandSource{true, true, seq + 5, seq - 1};
+  ahead.sequence = seq + 5;
+  ahead.source = CommandSource{true, true, seq - 1};
   for (int i = 1; i <= 10; ++i) {
     const std::int64_t t = t_last + i * kPeriod;
     foreign.stamp_wall_ns = ahead.stamp_wall_ns = kWall0 + t - 20 * kMs;
@@ -126,7 +127,7 @@ TEST(Supervisor, CommandsNotAnsweringThisDriversCloudsAreRefusedAndNeverKeepTheK
   EXPECT_TRUE(out.changed);
   // A command from its own clouds, already sent, passes the same checks.
   CommandIn own = foreign;
-  own.source = CommandSource{true, true, seq, seq};
+  own.source = CommandSource{true, true, seq};
   EXPECT_NE(rig.sup.on_command(own, t_last + 200 * kMs, kWall0 + t_last + 200 * kMs).verdict, CommandVerdict::foreign);
 }
 
