@@ -172,7 +172,17 @@ class ParticipantEvents final : public eprosima::fastdds::dds::DomainParticipant
       stop_ = true;
     }
     cv_.notify_all();
-    if (watcher_.joinable()) watcher_.join();
+    if (!watcher_.joinable()) return;
+    watcher_.join();
+    // A run shorter than kStuckHandshake (a lockstep lap can take 3 s) would otherwise never say which handshake
+    // did not finish; one of a participant discovered in the last second may simply not have had the time.
+    const auto now = std::chrono::steady_clock::now();
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& [guid, p] : pending_)
+      if (!p.reported && now - p.since >= std::chrono::seconds(1))
+        KART_LOG_WARN(kLog, "%s: security handshake with participant '%s' (%s) unfinished at exit, after %.1f s",
+                      self_.c_str(), p.name.c_str(), guid.c_str(),
+                      std::chrono::duration<double>(now - p.since).count());
   }
 
   void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
