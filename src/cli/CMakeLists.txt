@@ -19,3 +19,15 @@ target_link_libraries(kart PRIVATE ${kart_cli_libs} kart_warnings)
 if(TARGET kart_participants)
   target_link_libraries(kart PRIVATE kart_participants)
 endif()
+
+# `kart-driver`: the program for the kart's own computer: the driver participant and the operator's DDS tools
+# (`topic`, `request`), without perception, planning, the simulator or the viewer, so without PCL and OpenCV.
+# It is what the SocketCAN VM test runs on a real bus (tests/system/vm).
+if(TARGET kart_drive AND TARGET kart_lidar AND TARGET kart_dds)
+  add_executable(kart-driver main.cpp ${CMAKE_SOURCE_DIR}/src/participants/driver/driver_cmd.cpp
+                             ${CMAKE_SOURCE_DIR}/src/participants/tools/topic_cmd.cpp
+                             ${CMAKE_SOURCE_DIR}/src/participants/tools/request_cmd.cpp)
+  target_include_directories(kart-driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(kart-driver PRIVATE kart_dds kart_dds_cli kart_lidar kart_drive kart_can kart_common
+                                            CLI11::CLI11 kart_warnings)
+endif()

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <map>
 
 #include "command.hpp"
@@ -27,8 +28,9 @@ const std::vector<CommandSpec>& commands() { return registry(); }
 }  // namespace kart::cli
 
 namespace {
-// Subcommands the product will have; those not built in this binary say so instead of pretending to work.
-const std::map<std::string, std::string> kPlanned = {
+// The product's commands: a program built without some of them (kart-driver, the kart computer's program) names
+// them and says where they are instead of pretending they do not exist.
+const std::map<std::string, std::string> kProductCommands = {
     {"driver", "driver participant: LiDAR in, CAN out, vehicle state"},
     {"perception", "perception participant: cloud in, cost grid out"},
     {"planner", "planning/control participant: cost grid in, drive command out"},
@@ -41,6 +43,7 @@ const std::map<std::string, std::string> kPlanned = {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const std::string program = argc > 0 ? std::filesystem::path(argv[0]).filename().string() : "kart";
   CLI::App app{"kart: a ROS-free autonomous kart stack on Fast DDS"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Show help for every subcommand");
@@ -53,10 +56,10 @@ int main(int argc, char** argv) {
     CLI::App* sub = app.add_subcommand(spec.name, spec.summary);
     runners[sub] = spec.define(*sub);
   }
-  for (const auto& [name, summary] : kPlanned) {
+  for (const auto& [name, summary] : kProductCommands) {
     const auto& cmds = kart::cli::commands();
     if (std::any_of(cmds.begin(), cmds.end(), [&](const auto& c) { return c.name == name; })) continue;
-    CLI::App* sub = app.add_subcommand(name, summary + " [not built yet]");
+    CLI::App* sub = app.add_subcommand(name, summary + " [not in this program]");
     sub->allow_extras();
     not_built.emplace_back(sub, name);
   }
@@ -70,7 +73,7 @@ int main(int argc, char** argv) {
     kart::log::set_level(kart::log::parse_level(log_level.c_str()));
     for (const auto& [sub, name] : not_built) {
       if (sub->parsed()) {
-        std::fprintf(stderr, "kart %s: not built yet: this subcommand is planned but not implemented in this build\n",
+        std::fprintf(stderr, "%s %s: not in this program: the `kart` program has every command\n", program.c_str(),
                      name.c_str());
         return 2;
       }

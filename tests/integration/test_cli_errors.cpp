@@ -1,7 +1,8 @@
 // Bad setup input gets one clear line naming the problem and a non-zero exit: an unknown YAML key, a missing
-// profile name, an XML file that does not parse, and subcommands that are not built yet.
+// profile name, an XML file that does not parse, and subcommands that a program does not have.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -175,10 +176,10 @@ TEST_F(CliErrors, SubcommandsNotBuiltSaySo) {
     words >> name;
     if (line.rfind("  ", 0) != 0 || name.empty() || name[0] == '-') continue;
     listed.insert(name);
-    if (line.find("[not built yet]") != std::string::npos) {
+    if (line.find("[not in this program]") != std::string::npos) {
       const auto r = kart::test::run({kart::test::kart_bin(), name}, 30s);
       EXPECT_EQ(r.exit_code, 2) << name;
-      EXPECT_NE(r.err.find("kart " + name + ": not built yet"), std::string::npos) << r.err;
+      EXPECT_NE(r.err.find("kart " + name + ": not in this program"), std::string::npos) << r.err;
     } else {
       ++built;
       const auto r = kart::test::run({kart::test::kart_bin(), name, "--help"}, 30s);
@@ -189,6 +190,23 @@ TEST_F(CliErrors, SubcommandsNotBuiltSaySo) {
   for (const char* name : {"driver", "perception", "planner", "sim", "up", "view", "decode", "perceive", "plan",
                            "topic", "request", "check-config"})
     EXPECT_EQ(listed.count(name), 1u) << "kart " << name << " is not listed in kart --help:\n" << help.out;
+}
+
+// kart-driver, the kart computer's program (beside kart in the build's bin folder), has the driver and the
+// operator's tools and names the other commands as not in it: it runs them nowhere, and says so.
+TEST_F(CliErrors, KartDriverHasTheDriverAndTheToolsOnly) {
+  const std::string driver_bin =
+      (std::filesystem::path(kart::test::kart_bin()).parent_path() / "kart-driver").string();
+  if (!std::filesystem::exists(driver_bin)) GTEST_SKIP() << driver_bin << " is not built";
+  for (const char* name : {"driver", "topic", "request"}) {
+    const auto r = kart::test::run({driver_bin, name, "--help"}, 30s);
+    EXPECT_EQ(r.exit_code, 0) << name << ": " << r.err;
+  }
+  for (const char* name : {"perception", "planner", "sim", "up"}) {
+    const auto r = kart::test::run({driver_bin, name}, 30s);
+    EXPECT_EQ(r.exit_code, 2) << name;
+    EXPECT_NE(r.err.find(std::string("kart-driver ") + name + ": not in this program"), std::string::npos) << r.err;
+  }
 }
 
 }  // namespace

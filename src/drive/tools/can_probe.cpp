@@ -6,6 +6,9 @@
 //   watchdog       --bus URI [--out-bus URI]        read KART_CMD frames, run the watchdog, send its setpoints
 //   check-log      --log FILE                       check a candump -L log of send-commands against the DBC
 //   check-trip     --log FILE --in-if IF --out-if IF  check that the watchdog's brake frames came in time
+//   print-feedback --count N                        print KART_FEEDBACK frames (the kart's side, for canplayer)
+//   check-driver   --log FILE --if IF               check the driver participant's frames: latched, driving the
+//                                                   commanded setpoints after a re-arm, then braking when they stop
 // Every mode prints one summary line starting with its name in capitals; exit code 0 = success.
 #include <CLI/CLI.hpp>
 
@@ -112,6 +115,24 @@ int cmd_print(const std::string& dbc, int count, int first_counter, const Comman
   for (int i = 0; i < count; ++i) {
     const std::string f = to_cansend_string(
         codec.encode_command_frame(make_command(o, i), static_cast<std::uint8_t>((first_counter + i) & 15)));
+    if (log_iface.empty()) std::printf("%s\n", f.c_str());
+    else std::printf("(%.6f) %s %s\n", 1.0 + i * period_ms * 1e-3, log_iface.c_str(), f.c_str());
+  }
+  return 0;
+}
+
+/// Prints KART_FEEDBACK frames as the kart's controller sends them (standing still by default), in cansend format
+/// or as a candump -L log for canplayer.
+int cmd_print_feedback(const std::string& dbc, int count, double speed_mps, double steering_rad,
+                       const std::string& log_iface, double period_ms) {
+  KartDbcCodec codec(load_dbc_file(dbc));
+  VehicleFeedback fb;
+  fb.speed_mps = speed_mps;
+  fb.steering_rad = steering_rad;
+  fb.has_steering = true;
+  fb.state = ControllerState::ready;
+  for (int i = 0; i < count; ++i) {
+    const std::string f = to_cansend_string(codec.encode_feedback_frame(fb, static_cast<std::uint8_t>(i & 15)));
     if (log_iface.empty()) std::printf("%s\n", f.c_str());
     else std::printf("(%.6f) %s %s\n", 1.0 + i * period_ms * 1e-3, log_iface.c_str(), f.c_str());
   }
@@ -299,6 +320,77 @@ int cmd_check_trip(const std::string& dbc, const std::string& path, const std::s
   return pass ? 0 : 1;
 }
 
+/// Checks the driver participant's KART_CMD frames on one interface (candump -L): every frame decodes (CRC, length,
+/// values) with its rolling counter in sequence; the run starts latched (controlled stop, brake held); after the
+/// re-arm it drives (autonomous frames with the commanded speed); when the commands stop it brakes (controlled
+/// stop) within one period plus slack of its last autonomous frame and stays braking to the end of the log (an
+/// e-stop as it exits). Frames with other ids (the kart's feedback) are counted and left out.
+int cmd_check_driver(const std::string& dbc, const std::string& path, const std::string& iface, double speed_mps,
+                     double period_ms, double slack_ms) {
+  KartDbcCodec codec(load_dbc_file(dbc));
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  struct Out {
+    double t_s;
+    DriveCommand c;
+  };
+  std::vector<Out> frames;
+  int bad = 0, out_of_sequence = 0, others = 0;
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto l = parse_candump_line(line);
+    if (!l || l->iface != iface) continue;
+    DriveCommand c;
+    CommandCheck check;
+    if (!codec.decode_command(l->frame, c, check)) {
+      if (check.verdict == FrameVerdict::unknown_id) {  // another node's frame (the kart's feedback)
+        ++others;
+        continue;
+      }
+      ++bad;
+      std::printf("BAD-FRAME %s verdict=%s\n", to_cansend_string(l->frame).c_str(), to_string(check.verdict));
+      continue;
+    }
+    if (!frames.empty() && !check.counter_in_sequence) ++out_of_sequence;
+    frames.push_back({l->t_s, c});
+  }
+  // Phases: latched (controlled stop, brake on) until the first autonomous frame; driving; braking after the last.
+  std::size_t first_drive = frames.size(), last_drive = frames.size();
+  for (std::size_t i = 0; i < frames.size(); ++i)
+    if (frames[i].c.mode == DriveMode::autonomous) {
+      if (first_drive == frames.size()) first_drive = i;
+      last_drive = i;
+    }
+  int latched_ok = 0, latched_bad = 0, drive_ok = 0, drive_bad = 0, brake_ok = 0, brake_bad = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const DriveCommand& c = frames[i].c;
+    // Braking: a controlled stop, or the e-stop the driver sends as it exits.
+    const bool braking = (c.mode == DriveMode::controlled_stop || c.mode == DriveMode::estop) &&
+                         c.brake_fraction > 0.0 && c.speed_mps == 0.0;
+    if (i < first_drive) {
+      (braking ? latched_ok : latched_bad)++;
+    } else if (i <= last_drive) {
+      const bool driving = c.mode == DriveMode::autonomous && std::fabs(c.speed_mps - speed_mps) <= 0.0015 &&
+                           c.brake_fraction == 0.0 && !c.stop_request;
+      (driving ? drive_ok : drive_bad)++;
+    } else {
+      (braking ? brake_ok : brake_bad)++;
+    }
+  }
+  const double gap_ms = last_drive + 1 < frames.size() ? (frames[last_drive + 1].t_s - frames[last_drive].t_s) * 1e3
+                                                       : -1.0;
+  const double drive_s = first_drive < frames.size() ? frames[last_drive].t_s - frames[first_drive].t_s : 0.0;
+  const bool pass = bad == 0 && out_of_sequence == 0 && latched_ok > 0 && latched_bad == 0 && drive_ok > 0 &&
+                    drive_bad == 0 && brake_ok > 0 && brake_bad == 0 && gap_ms > 0.0 &&
+                    gap_ms <= period_ms + slack_ms;
+  std::printf("CHECK-DRIVER frames=%zu other_ids=%d bad=%d out_of_sequence=%d latched=%d/%d driving=%d/%d (%.2f s) braking=%d/%d "
+              "last_drive_to_brake_ms=%.1f limit_ms=%.0f %s\n",
+              frames.size(), others, bad, out_of_sequence, latched_ok, latched_ok + latched_bad, drive_ok,
+              drive_ok + drive_bad, drive_s, brake_ok, brake_ok + brake_bad, gap_ms, period_ms + slack_ms,
+              pass ? "PASS" : "FAIL");
+  return pass ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -354,6 +446,22 @@ int main(int argc, char** argv) {
   trip->add_option("--timeout-ms", timeout_ms)->capture_default_str();
   trip->add_option("--period-ms", period_ms)->capture_default_str();
   trip->add_option("--slack-ms", slack_ms, "scheduling allowance added to timeout + period")->capture_default_str();
+  double fb_speed_mps = 0.0, fb_steering_rad = 0.0, drive_speed_mps = 6.85;
+  std::string iface = "vcan0";
+  auto* printfb = app.add_subcommand("print-feedback", "print KART_FEEDBACK frames in cansend format");
+  printfb->add_option("--dbc", dbc)->capture_default_str();
+  printfb->add_option("--count", count)->capture_default_str();
+  printfb->add_option("--speed-mps", fb_speed_mps, "measured speed")->capture_default_str();
+  printfb->add_option("--steering-rad", fb_steering_rad, "measured steering angle")->capture_default_str();
+  printfb->add_option("--log-interface", log_iface, "print a candump -L log on this interface (for canplayer)");
+  printfb->add_option("--period-ms", period_ms, "timestamp spacing of the log")->capture_default_str();
+  auto* drv = app.add_subcommand("check-driver", "check the driver participant's frames in a candump -L log");
+  drv->add_option("--dbc", dbc)->capture_default_str();
+  drv->add_option("--log", log_path)->required();
+  drv->add_option("--if", iface, "the driver's interface")->capture_default_str();
+  drv->add_option("--speed-mps", drive_speed_mps, "the commanded speed")->capture_default_str();
+  drv->add_option("--period-ms", period_ms, "the driver's frame period")->capture_default_str();
+  drv->add_option("--slack-ms", slack_ms, "scheduling allowance added to one period")->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -367,6 +475,8 @@ int main(int argc, char** argv) {
     if (*wdog) return cmd_watchdog(bus, out_bus, dbc, timeout_ms, rate_hz, duration_s, start_armed, arm_on_first);
     if (*check) return cmd_check_log(dbc, log_path, count, co);
     if (*trip) return cmd_check_trip(dbc, log_path, in_if, out_if, timeout_ms, period_ms, slack_ms);
+    if (*printfb) return cmd_print_feedback(dbc, count, fb_speed_mps, fb_steering_rad, log_iface, period_ms);
+    if (*drv) return cmd_check_driver(dbc, log_path, iface, drive_speed_mps, period_ms, slack_ms);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ERROR: %s\n", e.what());
     return 2;

@@ -321,7 +321,7 @@ int publish(Participant& p, const Options& o, const char* type, const char* prof
   typename Traits::Type msg;
   const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / o.rate_hz));
   auto next = std::chrono::steady_clock::now();
-  for (int i = 0; i < count && !Shutdown::requested(); ++i) {
+  for (int i = 0; (count <= 0 || i < count) && !Shutdown::requested(); ++i) {  // 0: until stopped
     fill(msg, i, o.size);
     bool ok;
     if constexpr (std::is_same_v<typename Traits::Type, ackermann_msgs::msg::AckermannDriveStamped>) {

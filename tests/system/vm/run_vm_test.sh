@@ -1,20 +1,27 @@
 #!/bin/bash
 # The SocketCAN system test: boots Debian's kernel under qemu (TCG) with a busybox initramfs that loads the CAN
-# modules and runs the project's real SocketCAN backend (kart-can-probe) against candump/cansend from can-utils.
-#   run_vm_test.sh PROBE DBC WORKDIR
+# modules and runs the project's real SocketCAN backend (kart-can-probe) and the driver participant (kart-driver)
+# against candump/cansend/canplayer from can-utils.
+#   run_vm_test.sh PROBE DBC WORKDIR KART_DRIVER PROFILES
 # Checks inside the VM:
 #   1. a CAN interface that does not exist gives a clear error; vcan0 opens;
 #   2. the frames kart-can-probe sends are on the bus (candump) and match the DBC: the first frame's bytes 0..6
 #      as worked out by hand, every frame's CRC, rolling counter and signals (check-log);
 #   3. a command stream replayed with canplayer (20 ms apart) and then stopped trips the watchdog: its brake frames (Mode
 #      CONTROLLED_STOP) are on vcan1 within timeout + one period of the last command (check-trip);
-#   4. garbage frames sent with cansend (bad CRC, bad length, unknown ids) are rejected and counted.
+#   4. garbage frames sent with cansend (bad CRC, bad length, unknown ids) are rejected and counted;
+#   5. the driver participant itself on vcan2, DDS on the VM's loopback: it starts latched, braking; the kart's
+#      feedback (standing still) is replayed with canplayer; commands come over DDS from `kart-driver topic pub`;
+#      `kart-driver request rearm` re-arms it; its frames then carry the commanded speed; when the commands stop,
+#      its watchdog brakes on the bus and latches (check-driver reads the candump log).
 # Prints "KART-VM-TEST: PASS" and exits 0, or exits 1. Exits 77 (ctest's skip code) when qemu, the kernel, its CAN
 # modules, busybox or can-utils are missing.
 set -u
 PROBE=${1:?usage: run_vm_test.sh PROBE DBC WORKDIR}
 DBC=${2:?usage: run_vm_test.sh PROBE DBC WORKDIR}
-WORK=${3:?usage: run_vm_test.sh PROBE DBC WORKDIR}
+WORK=${3:?usage: run_vm_test.sh PROBE DBC WORKDIR KART_DRIVER PROFILES}
+KART_DRIVER=${4:?usage: run_vm_test.sh PROBE DBC WORKDIR KART_DRIVER PROFILES}
+PROFILES=${5:?usage: run_vm_test.sh PROBE DBC WORKDIR KART_DRIVER PROFILES}
 TIMEOUT_S=${KART_VM_TIMEOUT_S:-180}
 SKIP=77
 
@@ -36,6 +43,8 @@ CANPLAYER=$(command -v canplayer || true)
 [ -n "$CANDUMP" ] && [ -n "$CANSEND" ] && [ -n "$CANPLAYER" ] || skip "candump/cansend/canplayer (can-utils) not found"
 [ -x "$PROBE" ] || die "probe $PROBE is not executable"
 [ -r "$DBC" ] || die "DBC $DBC is not readable"
+[ -x "$KART_DRIVER" ] || die "kart-driver $KART_DRIVER is not executable"
+[ -r "$PROFILES/dds/single_host.xml" ] || die "no DDS profiles in $PROFILES"
 
 # A kernel with its modules: the running one if Debian's, else the newest /boot/vmlinuz-* with /lib/modules.
 KVER=""
@@ -71,7 +80,9 @@ copy_with_libs "$CANDUMP" /usr/bin/candump
 copy_with_libs "$CANSEND" /usr/bin/cansend
 copy_with_libs "$CANPLAYER" /usr/bin/canplayer
 copy_with_libs "$PROBE" /usr/bin/kart-can-probe
+copy_with_libs "$KART_DRIVER" /usr/bin/kart-driver
 cp "$DBC" "$ROOT/kart.dbc"
+cp -r "$PROFILES" "$ROOT/profiles" || die "cannot copy $PROFILES"
 : > "$ROOT/modules/order"
 for m in $MODS; do
   base=$(basename "$m")
@@ -90,7 +101,7 @@ chmod +x "$ROOT/init"
 echo "booting $KERNEL (modules: $(tr '\n' ' ' < "$ROOT/modules/order")) under TCG, timeout ${TIMEOUT_S} s"
 start_ns=$(date +%s%N)
 # TCG only: -enable-kvm hangs on these machines.
-timeout "$TIMEOUT_S" qemu-system-x86_64 -accel tcg -m 512 -smp 1 -nographic -no-reboot \
+timeout "$TIMEOUT_S" qemu-system-x86_64 -accel tcg -m 1024 -smp 1 -nographic -no-reboot \
   -kernel "$KERNEL" -initrd "$WORK/initramfs.cpio.gz" \
   -append "console=ttyS0 panic=-1 quiet loglevel=3 rdinit=/init" </dev/null > "$WORK/console.log" 2>&1
 rc=$?

@@ -23,6 +23,16 @@ wait_for() {
   done
   return 0
 }
+# Waits (bounded) until FILE has N lines matching PATTERN.
+wait_count() {
+  i=0
+  while [ "$(grep -c "$1" "$2" 2>/dev/null)" -lt "$3" ]; do
+    i=$((i + 1))
+    [ $i -gt 3000 ] && return 1
+    usleep 10000
+  done
+  return 0
+}
 # Waits until N raw CAN receivers are registered on interface IF (candump, the probe): no sleeping on luck.
 wait_receivers() {
   i=0
@@ -90,4 +100,47 @@ kart-can-probe check-trip --dbc /kart.dbc --log /tmp/wd.log --in-if vcan0 --out-
 grep -q "WATCHDOG rx=29 valid=25 unknown_id=2 bad_length=1 bad_crc=1 repeated_counter=0 bad_value=0 trips=1 " \
   /tmp/wd.txt || fail "watchdog counters"
 grep -q "final_state=latched cause=no_command bus_errors=0" /tmp/wd.txt || fail "watchdog final state"
+
+# 5. the driver participant on vcan2. DDS runs on the loopback (and shared memory) of the VM only. Its watchdog
+# timeout is 0.5 s here (0.15 s on the kart): DDS inside an emulated CPU is slow, and step 3 already times the
+# watchdog's 150 ms on the bus.
+ip link set up lo || fail "cannot bring up lo"
+mkdir -p /dev/shm && mount -t tmpfs -o size=256m shm /dev/shm || fail "cannot mount /dev/shm"
+ip link add dev vcan2 type vcan && ip link set up vcan2 || fail "cannot create vcan2"
+export KART_PROFILES=/profiles HOME=/tmp
+kart-can-probe print-feedback --dbc /kart.dbc --count 6000 --speed-mps 0 --log-interface vcan2 --period-ms 20 \
+  > /tmp/fb.log
+candump -L vcan2 > /tmp/drv.log &
+dump=$!
+wait_receivers vcan2 1 || fail "candump did not start on vcan2"
+kart-driver driver --no-lidar --can socketcan:vcan2 --watchdog-timeout-s 0.5 --max-command-age-s 1.0 \
+  > /tmp/drv.txt 2>&1 &
+drv=$!
+wait_receivers vcan2 2 || fail "the driver is not listening on vcan2"
+canplayer -I /tmp/fb.log &
+feedback=$!
+kart-driver topic pub rt/kart/cmd --live --rate-hz 20 --count 0 --timeout-s 120 > /tmp/pub.txt 2>&1 &
+pub=$!
+# A re-arm is refused until 3 fresh commands have arrived: asked again until the driver says it re-armed (bounded).
+i=0
+until grep -q "re-arm from kart request: accepted" /tmp/drv.txt; do
+  i=$((i + 1))
+  [ $i -gt 10 ] && { fail "the driver never re-armed"; break; }
+  kart-driver request rearm --timeout-s 20 >> /tmp/req.txt 2>&1
+done
+# Driving: 50 of its frames in mode AUTONOMOUS (byte 5: counter << 4 | stop request << 3 | mode 1), then the
+# commands stop.
+wait_count "vcan2 100#[0-9A-F]\{10\}[0-9A-F]1" /tmp/drv.log 50 || fail "the driver did not drive"
+kill -INT $pub
+wait $pub || fail "topic pub"
+wait_for "TRIPPED: no_command" /tmp/drv.txt || fail "the driver's watchdog did not trip when the commands stopped"
+wait_for "watchdog latched: no_command" /tmp/drv.txt || fail "the driver did not latch"
+kill -INT $drv
+wait $drv || fail "the driver did not exit cleanly on SIGINT"
+kill $feedback $dump
+wait $feedback $dump
+cat /tmp/req.txt; tail -2 /tmp/pub.txt; cat /tmp/drv.txt
+kart-can-probe check-driver --dbc /kart.dbc --log /tmp/drv.log --if vcan2 --speed-mps 6.85 --period-ms 20 \
+  --slack-ms 30 || fail "check-driver"
+grep -q "1 trips, 1 re-arms" /tmp/drv.txt || fail "the driver's counters"
 finish
