@@ -7,7 +7,7 @@ KART_BUILD_PACKAGES=(
   build-essential cmake pkg-config ninja-build
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libpcl-dev libopencv-dev libeigen3-dev
-  libyaml-cpp-dev libcli11-dev libpcap-dev
+  libyaml-cpp-dev libcli11-dev libpcap-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 # What the built `kart` program needs at run time, and nothing to build with: the packages that own the shared
