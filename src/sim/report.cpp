@@ -3,19 +3,31 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <stdexcept>
+
+#include <nlohmann/json.hpp>
 
 #include "kart/sim/limit_lap.hpp"
 
 namespace kart::sim {
 namespace {
 
-std::string number(double v) {
-  if (!std::isfinite(v)) return "null";
+using Json = nlohmann::ordered_json;
+
+// A figure of the report, to six significant digits as it has always been shown; null when it is not finite.
+Json figure(double v) {
+  if (!std::isfinite(v)) return nullptr;
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
+  return std::strtod(buf, nullptr);
+}
+
+Json figures(const std::vector<double>& values) {
+  Json out = Json::array();
+  for (double v : values) out.push_back(figure(v));
+  return out;
 }
 
 }  // namespace
@@ -57,31 +69,6 @@ void fill_from_summary(RunReport& r, const Track& track, const LapSummary& s) {
   if (r.track.empty()) r.track = track.name;
 }
 
-std::string json_quote(const std::string& text) {
-  std::string out = "\"";
-  for (unsigned char c : text) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\b': out += "\\b"; break;
-      case '\f': out += "\\f"; break;
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (c < 0x20 || c == 0x7f) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += static_cast<char>(c);  // UTF-8 passes through
-        }
-    }
-  }
-  out += '"';
-  return out;
-}
-
 void fill_track_and_limit(RunReport& r, const Track& track, const VehicleParams& vehicle) {
   r.track_width_min_m = track.min_width_m();
   r.track_width_max_m = track.max_width_m();
@@ -95,55 +82,44 @@ void fill_track_and_limit(RunReport& r, const Track& track, const VehicleParams&
 }
 
 std::string to_json(const RunReport& r) {
-  std::string o = "{\n";
-  auto field = [&](const char* key, const std::string& value, bool last = false) {
-    o += "  ";
-    o += json_quote(key);
-    o += ": ";
-    o += value;
-    o += last ? "\n" : ",\n";
-  };
-  auto boolean = [](bool b) { return std::string(b ? "true" : "false"); };
-  field("track", json_quote(r.track));
-  field("mode", json_quote(r.mode));
-  field("lockstep", boolean(r.lockstep));
-  field("has_lap", boolean(r.has_lap));
-  field("track_length_m", number(r.track_length_m));
-  field("track_width_m", "{\"min\": " + number(r.track_width_min_m) + ", \"max\": " + number(r.track_width_max_m) + "}");
-  field("cone_spacing_m", number(r.cone_spacing_m));
-  field("centreline_limit_lap_s", number(r.centreline_limit_lap_s));
-  field("centreline_limit_flying_lap_s", number(r.centreline_limit_flying_lap_s));
-  field("laps_requested", std::to_string(r.laps_requested));
-  field("laps_completed", std::to_string(r.laps_completed));
-  std::string laps = "[";
-  for (std::size_t i = 0; i < r.lap_times_s.size(); ++i) laps += (i ? ", " : "") + number(r.lap_times_s[i]);
-  laps += "]";
-  field("lap_times_s", laps);
-  std::string fractions = "[";
-  for (std::size_t i = 0; i < r.limit_fractions.size(); ++i) fractions += (i ? ", " : "") + number(r.limit_fractions[i]);
-  field("limit_fractions", fractions + "]");
-  field("avg_speed_mps", number(r.avg_speed_mps));
-  field("cone_hits", std::to_string(r.cone_hits));
-  field("obstacle_hits", std::to_string(r.obstacle_hits));
-  field("off_track", boolean(r.off_track));
-  field("off_track_at_m", r.off_track ? number(r.off_track_at_m) : std::string("null"));
-  field("stopped", boolean(r.stopped));
-  field("cross_track_rms_m", number(r.cross_track_rms_m));
-  field("cross_track_max_m", number(r.cross_track_max_m));
-  field("distance_m", number(r.distance_m));
-  field("final_pose", "{\"x_m\": " + number(r.final_pose.x_m) + ", \"y_m\": " + number(r.final_pose.y_m) +
-                         ", \"yaw_rad\": " + number(r.final_pose.yaw_rad) + "}");
-  field("final_cross_track_m", number(r.final_cross_track_m));
-  field("final_cone_clearance_m", number(r.final_cone_clearance_m));
-  field("sim_time_s", number(r.sim_time_s));
-  field("wall_time_s", number(r.wall_time_s));
-  field("latency_ms", "{\"p50\": " + number(r.latency.p50_ms) + ", \"p99\": " + number(r.latency.p99_ms) +
-                          ", \"samples\": " + std::to_string(r.latency.samples) + "}");
-  field("frames", std::to_string(r.frames));
-  field("frames_dropped", std::to_string(r.frames_dropped));
-  field("result", json_quote(r.result), true);
-  o += "}\n";
-  return o;
+  Json o = Json::object();
+  o["track"] = r.track;
+  o["mode"] = r.mode;
+  o["lockstep"] = r.lockstep;
+  o["has_lap"] = r.has_lap;
+  o["track_length_m"] = figure(r.track_length_m);
+  o["track_width_m"] = {{"min", figure(r.track_width_min_m)}, {"max", figure(r.track_width_max_m)}};
+  o["cone_spacing_m"] = figure(r.cone_spacing_m);
+  o["centreline_limit_lap_s"] = figure(r.centreline_limit_lap_s);
+  o["centreline_limit_flying_lap_s"] = figure(r.centreline_limit_flying_lap_s);
+  o["laps_requested"] = r.laps_requested;
+  o["laps_completed"] = r.laps_completed;
+  o["lap_times_s"] = figures(r.lap_times_s);
+  o["limit_fractions"] = figures(r.limit_fractions);
+  o["avg_speed_mps"] = figure(r.avg_speed_mps);
+  o["cone_hits"] = r.cone_hits;
+  o["obstacle_hits"] = r.obstacle_hits;
+  o["off_track"] = r.off_track;
+  o["off_track_at_m"] = r.off_track ? figure(r.off_track_at_m) : Json(nullptr);
+  o["stopped"] = r.stopped;
+  o["cross_track_rms_m"] = figure(r.cross_track_rms_m);
+  o["cross_track_max_m"] = figure(r.cross_track_max_m);
+  o["distance_m"] = figure(r.distance_m);
+  o["final_pose"] = {{"x_m", figure(r.final_pose.x_m)},
+                     {"y_m", figure(r.final_pose.y_m)},
+                     {"yaw_rad", figure(r.final_pose.yaw_rad)}};
+  o["final_cross_track_m"] = figure(r.final_cross_track_m);
+  o["final_cone_clearance_m"] = figure(r.final_cone_clearance_m);
+  o["sim_time_s"] = figure(r.sim_time_s);
+  o["wall_time_s"] = figure(r.wall_time_s);
+  o["latency_ms"] = {{"p50", figure(r.latency.p50_ms)},
+                     {"p99", figure(r.latency.p99_ms)},
+                     {"samples", r.latency.samples}};
+  o["frames"] = r.frames;
+  o["frames_dropped"] = r.frames_dropped;
+  o["result"] = r.result;
+  // Bytes that are not UTF-8 (a track file's name can hold any) become U+FFFD rather than failing the report.
+  return o.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
 }
 
 void write_report_json(const RunReport& report, const std::string& path) {

@@ -58,7 +58,7 @@ void fill_from_summary(RunReport& report, const Track& track, const LapSummary& 
 /// The track's widths and cone spacing, its centreline limit for this vehicle and each lap's fraction of it
 /// (call after fill_from_summary).
 void fill_track_and_limit(RunReport& report, const Track& track, const VehicleParams& vehicle);
-/// JSON text (an object, keys in a fixed order, non-finite numbers as null).
+/// JSON text (an object, keys in a fixed order, numbers to six significant digits, non-finite ones as null).
 std::string to_json(const RunReport& report);
 /// Writes to_json() to a file; throws std::runtime_error when it cannot.
 void write_report_json(const RunReport& report, const std::string& path);
@@ -77,8 +77,5 @@ enum class RunExit : int {
 RunExit run_exit(const RunReport& report);
 /// The exit codes as lines for --help.
 const char* run_exit_help();
-
-/// JSON string literal with quotes, escaping quotes, backslashes and control characters.
-std::string json_quote(const std::string& text);
 
 }  // namespace kart::sim

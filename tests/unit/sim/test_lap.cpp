@@ -4,9 +4,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 
 #include <unistd.h>
+
+#include <nlohmann/json.hpp>
 
 #include "kart/sim/lap.hpp"
 #include "kart/sim/report.hpp"
@@ -204,22 +207,74 @@ TEST(ReportTest, JsonEscapesStringsAndParsesBack) {
   r.laps_requested = 2;
   r.laps_completed = 2;
   r.lap_times_s = {63.4, 63.25};
+  r.limit_fractions = {0.8123456789, std::numeric_limits<double>::infinity()};
   r.avg_speed_mps = 6.85;
   r.cross_track_rms_m = std::numeric_limits<double>::quiet_NaN();  // becomes null
+  r.off_track_at_m = 12.0;  // not off track: null whatever it holds
   r.latency = latency_stats({1.5, 2.5, 3.5});
   r.frames = 1268;
   r.frames_dropped = 3;
   r.stopped = true;
-  const std::string json = to_json(r);
-  EXPECT_NE(json.find("\"lap_times_s\": [63.4, 63.25]"), std::string::npos) << json;
-  EXPECT_NE(json.find("\"cross_track_rms_m\": null"), std::string::npos) << json;
-  EXPECT_NE(json.find("\\\"odd\\\" name\\\\with\\ttab\\nnewline \\u0001"), std::string::npos) << json;
+  r.result = "stopped: \"dead end\"";
 
   const fs::path dir = fs::temp_directory_path() / ("kart_report_test_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path file = dir / "r.json";
   write_report_json(r, file.string());
   EXPECT_THROW(write_report_json(r, (dir / "no" / "such" / "r.json").string()), std::runtime_error);
+  std::ifstream in(file);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, to_json(r));
+  ASSERT_FALSE(text.empty());
+  EXPECT_EQ(text.back(), '\n');
+
+  const auto d = nlohmann::ordered_json::parse(text);
+  ASSERT_TRUE(d.is_object()) << text;
+  std::vector<std::string> keys;
+  for (const auto& [key, value] : d.items()) keys.push_back(key);
+  const std::vector<std::string> expected_keys = {
+      "track", "mode", "lockstep", "has_lap", "track_length_m", "track_width_m", "cone_spacing_m",
+      "centreline_limit_lap_s", "centreline_limit_flying_lap_s", "laps_requested", "laps_completed", "lap_times_s",
+      "limit_fractions", "avg_speed_mps", "cone_hits", "obstacle_hits", "off_track", "off_track_at_m", "stopped",
+      "cross_track_rms_m", "cross_track_max_m", "distance_m", "final_pose", "final_cross_track_m",
+      "final_cone_clearance_m", "sim_time_s", "wall_time_s", "latency_ms", "frames", "frames_dropped", "result"};
+  EXPECT_EQ(keys, expected_keys) << text;
+
+  EXPECT_EQ(d.at("track"), r.track);
+  EXPECT_EQ(d.at("mode"), "fast");
+  EXPECT_EQ(d.at("result"), r.result);
+  EXPECT_EQ(d.at("lockstep"), false);
+  EXPECT_EQ(d.at("has_lap"), true);
+  EXPECT_EQ(d.at("stopped"), true);
+  EXPECT_EQ(d.at("off_track"), false);
+  EXPECT_TRUE(d.at("off_track_at_m").is_null()) << text;
+  EXPECT_TRUE(d.at("cross_track_rms_m").is_null()) << text;
+  EXPECT_TRUE(d.at("laps_completed").is_number_integer());
+  EXPECT_EQ(d.at("laps_completed"), 2);
+  EXPECT_EQ(d.at("laps_requested"), 2);
+  EXPECT_EQ(d.at("lap_times_s").get<std::vector<double>>(), (std::vector<double>{63.4, 63.25}));
+  // Six significant digits, and null for what is not finite.
+  ASSERT_EQ(d.at("limit_fractions").size(), 2u) << text;
+  EXPECT_EQ(d.at("limit_fractions").at(0), 0.812346);
+  EXPECT_TRUE(d.at("limit_fractions").at(1).is_null()) << text;
+  EXPECT_EQ(d.at("avg_speed_mps"), 6.85);
+  EXPECT_EQ(d.at("track_width_m").at("min"), 0.0);
+  EXPECT_EQ(d.at("final_pose").size(), 3u);
+  EXPECT_EQ(d.at("latency_ms").at("p50"), 2.5);
+  EXPECT_EQ(d.at("latency_ms").at("p99"), 3.5);
+  EXPECT_EQ(d.at("latency_ms").at("samples"), 3);
+  EXPECT_EQ(d.at("frames"), 1268);
+  EXPECT_EQ(d.at("frames_dropped"), 3);
+
+  // Off the track: where it left it.
+  r.off_track = true;
+  r.off_track_at_m = 41.25;
+  EXPECT_EQ(nlohmann::json::parse(to_json(r)).at("off_track_at_m"), 41.25);
+  // Bytes that are not UTF-8 still give valid JSON.
+  r.track = "bad \xff\xfe name";
+  const auto bad = nlohmann::json::parse(to_json(r));
+  EXPECT_EQ(bad.at("track"), "bad \xef\xbf\xbd\xef\xbf\xbd name");
+
   if (std::system("command -v python3 >/dev/null 2>&1") != 0) {
     fs::remove_all(dir);
     GTEST_SKIP() << "python3 not found: JSON not parsed by an independent reader";
@@ -229,9 +284,10 @@ TEST(ReportTest, JsonEscapesStringsAndParsesBack) {
       "assert d[\"laps_completed\"]==2 and d[\"lap_times_s\"]==[63.4,63.25] and d[\"has_lap\"] is True "
       "and d[\"stopped\"] is True and d[\"off_track\"] is False and d[\"cross_track_rms_m\"] is None "
       "and d[\"latency_ms\"][\"p50\"]==2.5 and d[\"latency_ms\"][\"p99\"]==3.5 and d[\"frames\"]==1268 "
-      "and d[\"frames_dropped\"]==3 and d[\"track\"].endswith(\"\\u00e9\") and \"\\n\" in d[\"track\"], d' " +
+      "and d[\"frames_dropped\"]==3 and d[\"track\"].endswith(\"\\u00e9\") and \"\\n\" in d[\"track\"] "
+      "and d[\"track\"].startswith(\"tracks/\\\"odd\\\" name\\\\with\"), d' " +
       file.string();
-  EXPECT_EQ(std::system(check.c_str()), 0) << json;
+  EXPECT_EQ(std::system(check.c_str()), 0) << text;
   fs::remove_all(dir);
 }
 
