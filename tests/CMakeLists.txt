@@ -8,7 +8,7 @@ target_compile_definitions(kart_gtest_main PRIVATE
   KART_ALLOWED_SKIPS_FILE="${CMAKE_CURRENT_SOURCE_DIR}/allowed-skips.txt")
 target_include_directories(kart_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(kart_test_support PRIVATE KART_DATA_DIR_DEFAULT="${KART_DATA_DIR}")
-target_link_libraries(kart_test_support PUBLIC Threads::Threads)
+target_link_libraries(kart_test_support PUBLIC Threads::Threads nlohmann_json::nlohmann_json)
 
 foreach(module IN LISTS KART_ENABLED_MODULES)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${module}/CMakeLists.txt)

@@ -1,8 +1,11 @@
 #include "report.hpp"
 
 #include <fstream>
-#include <regex>
+#include <limits>
 #include <sstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
 
 namespace kart::test {
 
@@ -14,43 +17,63 @@ std::string read_file(const std::string& path) {
 }
 
 namespace {
-std::optional<std::string> field(const std::string& json, const std::string& key, const char* value_pattern) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *" + value_pattern))) return std::nullopt;
-  return m[1].str();
+
+// The value at `key` of the object `json` holds; nullopt for an empty text or a missing key.
+std::optional<nlohmann::json> member(const std::string& json, const std::string& key) {
+  if (json.find_first_not_of(" \t\r\n") == std::string::npos) return std::nullopt;
+  nlohmann::json doc;
+  try {
+    doc = nlohmann::json::parse(json);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw std::runtime_error(std::string("the report is not JSON: ") + e.what() + "\n" + json);
+  }
+  if (!doc.is_object()) throw std::runtime_error("the report is not a JSON object:\n" + json);
+  const auto it = doc.find(key);
+  if (it == doc.end()) return std::nullopt;
+  return *it;
 }
+
 }  // namespace
 
 std::optional<double> json_number(const std::string& json, const std::string& key) {
-  const auto v = field(json, key, "(-?[0-9.eE+-]+)");
-  if (!v) return std::nullopt;
-  return std::stod(*v);
+  const auto v = member(json, key);
+  if (!v || !v->is_number()) return std::nullopt;
+  return v->get<double>();
 }
 
 std::optional<std::string> json_text(const std::string& json, const std::string& key) {
-  return field(json, key, "\"([^\"]*)\"");
+  const auto v = member(json, key);
+  if (!v || !v->is_string()) return std::nullopt;
+  return v->get<std::string>();
 }
 
 std::optional<bool> json_bool(const std::string& json, const std::string& key) {
-  const auto v = field(json, key, "(true|false)");
-  if (!v) return std::nullopt;
-  return *v == "true";
+  const auto v = member(json, key);
+  if (!v || !v->is_boolean()) return std::nullopt;
+  return v->get<bool>();
 }
 
 std::vector<double> json_numbers(const std::string& json, const std::string& key) {
   std::vector<double> out;
-  const auto v = field(json, key, "\\[([^\\]]*)\\]");
-  if (!v) return out;
-  std::stringstream in(*v);
-  for (std::string item; std::getline(in, item, ',');)
-    if (item.find_first_not_of(" \t\n") != std::string::npos) out.push_back(std::stod(item));
+  const auto v = member(json, key);
+  if (!v || !v->is_array()) return out;
+  for (const auto& item : *v) {
+    if (item.is_number())
+      out.push_back(item.get<double>());
+    else if (item.is_null())
+      out.push_back(std::numeric_limits<double>::quiet_NaN());
+    else
+      throw std::runtime_error("\"" + key + "\" holds " + item.dump() + ", not a number, in:\n" + json);
+  }
   return out;
 }
 
-std::optional<double> json_member_number(const std::string& json, const std::string& key, const std::string& member) {
-  const auto object = field(json, key, "\\{([^}]*)\\}");
-  if (!object) return std::nullopt;
-  return json_number(*object, member);
+std::optional<double> json_member_number(const std::string& json, const std::string& key, const std::string& field) {
+  const auto v = member(json, key);
+  if (!v || !v->is_object()) return std::nullopt;
+  const auto it = v->find(field);
+  if (it == v->end() || !it->is_number()) return std::nullopt;
+  return it->get<double>();
 }
 
 }  // namespace kart::test

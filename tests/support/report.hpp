@@ -1,6 +1,9 @@
 #pragma once
-// Test support: read what a program wrote (a file as text) and the fields of the flat JSON reports the kart's
-// tools write (`"key": value`). Used by the system tests that check `kart up` and `kart sim` reports.
+// Test support: read what a program wrote (a file as text) and the fields of the JSON reports the kart's tools
+// write, parsed as JSON (nlohmann::json). Used by the system tests that check `kart up` and `kart sim` reports.
+// Each reader takes the report's text and a top-level key. Text that is empty (no report was written) has no
+// keys; text that is not a JSON object throws std::runtime_error with the parser's message and the text, which
+// a test reports as its failure.
 #include <optional>
 #include <string>
 #include <vector>
@@ -10,15 +13,16 @@ namespace kart::test {
 /// The whole file as text; empty when it cannot be read.
 std::string read_file(const std::string& path);
 
-/// The first `"key": number` in `json`; nullopt when there is none.
+/// The number at `key`; nullopt when there is none (missing, null or not a number).
 std::optional<double> json_number(const std::string& json, const std::string& key);
-/// The first `"key": "text"` in `json`; nullopt when there is none.
+/// The string at `key`; nullopt when there is none.
 std::optional<std::string> json_text(const std::string& json, const std::string& key);
-/// The first `"key": true|false` in `json`; nullopt when there is none.
+/// The boolean at `key`; nullopt when there is none.
 std::optional<bool> json_bool(const std::string& json, const std::string& key);
-/// The numbers of the first `"key": [n, ...]` in `json`; empty when there is none.
+/// The numbers of the array at `key` (NaN for a null, the report's non-finite number); empty when there is none.
+/// Throws std::runtime_error when the array holds anything else.
 std::vector<double> json_numbers(const std::string& json, const std::string& key);
-/// `"key": {"field": number, ...}`: the field of the first object named key; nullopt when there is none.
+/// `"key": {"field": number, ...}`: the number at `field` of the object at `key`; nullopt when there is none.
 std::optional<double> json_member_number(const std::string& json, const std::string& key, const std::string& field);
 
 }  // namespace kart::test

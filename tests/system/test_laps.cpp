@@ -7,8 +7,6 @@
 #include <cmath>
 #include <csignal>
 #include <fstream>
-#include <regex>
-#include <sstream>
 
 #include "process.hpp"
 #include "report.hpp"
@@ -37,13 +35,7 @@ std::string text(const std::string& json, const std::string& key) {
   return kart::test::json_text(json, key).value_or("");
 }
 std::vector<double> list(const std::string& json, const std::string& key) {
-  std::smatch m;
-  std::vector<double> out;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *\\[([^\\]]*)\\]"))) return out;
-  std::stringstream in(m[1].str());
-  for (std::string item; std::getline(in, item, ',');)
-    if (!item.empty()) out.push_back(std::stod(item));
-  return out;
+  return kart::test::json_numbers(json, key);
 }
 
 struct RunResult {

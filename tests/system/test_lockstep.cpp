@@ -139,7 +139,7 @@ TEST(LockstepWithALateStack, EveryCommandIsTakenForTheRevolutionItAnswers) {
   ASSERT_GE(revolutions, 60u) << "the stand-in cut fewer revolutions than 8 s of simulated time hold";
 
   const std::string json = kart::test::read_file(report);
-  const auto latency_p50 = kart::test::json_number(json, "p50");  // the report's only p50: latency_ms
+  const auto latency_p50 = kart::test::json_member_number(json, "latency_ms", "p50");
   const auto frames_dropped = kart::test::json_number(json, "frames_dropped");
   ASSERT_TRUE(latency_p50 && frames_dropped) << json;
   const double p50 = *latency_p50, dropped = *frames_dropped;

@@ -55,12 +55,12 @@ std::string text(const std::string& json, const std::string& key) {
 }
 // "latency_ms": {"p50": 1.2, "p99": 3.4, ...}
 double latency(const std::string& json, const std::string& which) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"latency_ms\": *\\{[^}]*\"" + which + "\": *(-?[0-9.eE+-]+)"))) {
+  const auto v = kart::test::json_member_number(json, "latency_ms", which);
+  if (!v) {
     ADD_FAILURE() << "no latency_ms." << which << " in the report:\n" << json;
     return std::nan("");
   }
-  return std::stod(m[1]);
+  return *v;
 }
 
 double wall_now_s() {

@@ -2,5 +2,10 @@
 file(GLOB kart_sim_test_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(f IN LISTS kart_sim_test_files)
   get_filename_component(base ${f} NAME_WE)
-  kart_add_gtest(NAME sim_${base} SOURCES ${f} LIBS kart_sim nlohmann_json::nlohmann_json LABELS unit)
+  set(libs kart_sim nlohmann_json::nlohmann_json)
+  # The system tests' report readers, checked on what the report writer makes.
+  if(base STREQUAL "test_report_reader")
+    list(APPEND libs kart_test_support)
+  endif()
+  kart_add_gtest(NAME sim_${base} SOURCES ${f} LIBS ${libs} LABELS unit)
 endforeach()
