@@ -1,7 +1,11 @@
 #include "kart/sim/pcap_writer.hpp"
 
-#include <array>
+#include <pcap/pcap.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <stdexcept>
 
 #include "kart/common/log.hpp"
@@ -13,17 +17,8 @@ constexpr std::size_t kEthernetBytes = 14;
 constexpr std::size_t kIpv4Bytes = 20;
 constexpr std::size_t kUdpBytes = 8;
 constexpr std::size_t kMaxUdpPayload = 65535 - kIpv4Bytes - kUdpBytes;  // 65507
+constexpr std::size_t kSnapshotBytes = 65535;
 
-void put_le32(std::uint8_t* p, std::uint32_t v) {
-  p[0] = static_cast<std::uint8_t>(v);
-  p[1] = static_cast<std::uint8_t>(v >> 8);
-  p[2] = static_cast<std::uint8_t>(v >> 16);
-  p[3] = static_cast<std::uint8_t>(v >> 24);
-}
-void put_le16(std::uint8_t* p, std::uint16_t v) {
-  p[0] = static_cast<std::uint8_t>(v);
-  p[1] = static_cast<std::uint8_t>(v >> 8);
-}
 void put_be16(std::uint8_t* p, std::uint16_t v) {
   p[0] = static_cast<std::uint8_t>(v >> 8);
   p[1] = static_cast<std::uint8_t>(v);
@@ -31,27 +26,34 @@ void put_be16(std::uint8_t* p, std::uint16_t v) {
 
 }  // namespace
 
-PcapWriter::PcapWriter(const std::string& path) : path_(path), out_(path, std::ios::binary | std::ios::trunc) {
-  if (!out_) throw std::runtime_error("cannot create pcap file '" + path + "'");
-  std::array<std::uint8_t, 24> header{};
-  put_le32(&header[0], 0xa1b2c3d4u);  // magic: microsecond stamps
-  put_le16(&header[4], 2);            // version 2.4
-  put_le16(&header[6], 4);
-  put_le32(&header[8], 0);            // thiszone
-  put_le32(&header[12], 0);           // sigfigs
-  put_le32(&header[16], 65535);       // snaplen
-  put_le32(&header[20], 1);           // LINKTYPE_ETHERNET
-  out_.write(reinterpret_cast<const char*>(header.data()), header.size());
-  if (!out_) throw std::runtime_error("cannot write pcap file '" + path + "'");
+PcapWriter::PcapWriter(const std::string& path) : path_(path) {
+  pcap_ = pcap_open_dead(DLT_EN10MB, static_cast<int>(kSnapshotBytes));
+  if (!pcap_) throw std::runtime_error("cannot create pcap file '" + path + "': libpcap has no Ethernet handle");
+  // libpcap takes "-" for standard output; the writer always writes the file named.
+  const std::string file = path == "-" ? "./-" : path;
+  dumper_ = pcap_dump_open(pcap_, file.c_str());
+  if (!dumper_) {
+    const std::string reason = pcap_geterr(pcap_);
+    pcap_close(pcap_);
+    throw std::runtime_error("cannot create pcap file '" + path + "': " + reason);
+  }
+  frame_.reserve(kEthernetBytes + kIpv4Bytes + kUdpBytes + lidar::vlp16::kDataPacketBytes);
 }
 
 PcapWriter::~PcapWriter() {
-  if (out_.is_open()) out_.flush();
+  pcap_dump_close(dumper_);  // flushes and closes the file
+  pcap_close(pcap_);
+}
+
+void PcapWriter::check_written() const {
+  if (std::ferror(pcap_dump_file(dumper_)))
+    throw std::runtime_error("cannot write pcap file '" + path_ + "': " + std::strerror(errno));
 }
 
 void PcapWriter::flush() {
-  out_.flush();
-  if (!out_) throw std::runtime_error("cannot write pcap file '" + path_ + "'");
+  if (pcap_dump_flush(dumper_) != 0)
+    throw std::runtime_error("cannot write pcap file '" + path_ + "': " + std::strerror(errno));
+  check_written();
 }
 
 bool PcapWriter::write_udp(std::span<const std::uint8_t> payload, double stamp_s, std::uint16_t dst_port,
@@ -62,20 +64,17 @@ bool PcapWriter::write_udp(std::span<const std::uint8_t> payload, double stamp_s
                           payload.size(), stamp_s);
     return false;
   }
-  const auto frame_bytes = static_cast<std::uint32_t>(kEthernetBytes + kIpv4Bytes + kUdpBytes + payload.size());
-  std::array<std::uint8_t, 16 + kEthernetBytes + kIpv4Bytes + kUdpBytes> head{};
+  const std::size_t frame_bytes = kEthernetBytes + kIpv4Bytes + kUdpBytes + payload.size();
   auto sec = static_cast<std::uint32_t>(std::floor(stamp_s));
   auto usec = static_cast<std::uint32_t>(std::llround((stamp_s - std::floor(stamp_s)) * 1e6));
   if (usec >= 1000000u) {
     ++sec;
     usec -= 1000000u;
   }
-  put_le32(&head[0], sec);
-  put_le32(&head[4], usec);
-  put_le32(&head[8], frame_bytes);   // captured
-  put_le32(&head[12], frame_bytes);  // on the wire
+  frame_.assign(kEthernetBytes + kIpv4Bytes + kUdpBytes, 0);
+  frame_.insert(frame_.end(), payload.begin(), payload.end());
 
-  std::uint8_t* eth = &head[16];
+  std::uint8_t* eth = frame_.data();
   for (int i = 0; i < 6; ++i) eth[i] = 0xff;  // broadcast, as the sensor sends by default
   const std::uint8_t src_mac[6] = {0x60, 0x76, 0x88, 0x00, 0x00, 0x01};  // Velodyne's OUI
   for (int i = 0; i < 6; ++i) eth[6 + i] = src_mac[i];
@@ -106,9 +105,13 @@ bool PcapWriter::write_udp(std::span<const std::uint8_t> payload, double stamp_s
   put_be16(&udp[4], static_cast<std::uint16_t>(kUdpBytes + payload.size()));
   put_be16(&udp[6], 0);  // no checksum
 
-  out_.write(reinterpret_cast<const char*>(head.data()), head.size());
-  out_.write(reinterpret_cast<const char*>(payload.data()), static_cast<std::streamsize>(payload.size()));
-  if (!out_) throw std::runtime_error("cannot write pcap file '" + path_ + "'");
+  pcap_pkthdr record{};
+  record.ts.tv_sec = static_cast<time_t>(sec);
+  record.ts.tv_usec = static_cast<suseconds_t>(usec);
+  record.caplen = static_cast<bpf_u_int32>(frame_bytes);  // the whole frame is kept
+  record.len = static_cast<bpf_u_int32>(frame_bytes);
+  pcap_dump(reinterpret_cast<u_char*>(dumper_), &record, frame_.data());
+  check_written();
   ++packets_written_;
   return true;
 }

@@ -1,13 +1,18 @@
 #pragma once
-// Writes UDP datagrams into a classic pcap file (little-endian, microsecond stamps, Ethernet link type), framed
-// the way a VLP-16 sends them: Ethernet II, IPv4 (header checksum filled in) and UDP (checksum 0 = not
-// computed, allowed over IPv4). Wireshark, tcpdump and the project's own pcap reader open the result.
+// Writes UDP datagrams into a classic pcap file through libpcap (the machine's byte order, microsecond stamps,
+// Ethernet link type), framed the way a VLP-16 sends them: Ethernet II, IPv4 (header checksum filled in) and UDP
+// (checksum 0 = not computed, allowed over IPv4). Wireshark, tcpdump and the project's own pcap reader open the
+// result.
 #include <cstdint>
-#include <fstream>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "kart/lidar/vlp16_packet.hpp"
+
+// libpcap's handles (pcap_t, pcap_dumper_t), declared here so that users of the writer need not see <pcap/pcap.h>.
+struct pcap;
+struct pcap_dumper;
 
 namespace kart::sim {
 
@@ -16,7 +21,8 @@ inline constexpr std::uint16_t kVlp16PositionPort = 8308;
 
 class PcapWriter {
  public:
-  /// Creates (truncates) `path` and writes the global header. Throws std::runtime_error naming the path.
+  /// Creates (truncates) `path` and writes the global header. Throws std::runtime_error naming the path and
+  /// libpcap's reason.
   explicit PcapWriter(const std::string& path);
   ~PcapWriter();
   PcapWriter(const PcapWriter&) = delete;
@@ -36,8 +42,13 @@ class PcapWriter {
   const std::string& path() const { return path_; }
 
  private:
+  /// Throws std::runtime_error when the file is in error (a write or a flush failed).
+  void check_written() const;
+
   std::string path_;
-  std::ofstream out_;
+  pcap* pcap_ = nullptr;  ///< a handle with no capture behind it: the link type and snapshot length of the file
+  pcap_dumper* dumper_ = nullptr;
+  std::vector<std::uint8_t> frame_;  ///< the frame being written, kept to reuse its memory
   std::uint16_t ip_id_ = 0;
   std::uint64_t packets_written_ = 0;
   std::uint64_t packets_rejected_ = 0;

@@ -1,6 +1,7 @@
 #include "kart/sim/lidar_sim.hpp"
 
 #include <gtest/gtest.h>
+#include <pcap/pcap.h>
 
 #include <cmath>
 #include <cstdio>
@@ -9,6 +10,7 @@
 #include <iterator>
 #include <limits>
 #include <set>
+#include <stdexcept>
 #include <vector>
 
 #include "kart/common/vehicle.hpp"
@@ -546,6 +548,63 @@ TEST(LidarSimTest, PcapWriterFramesEachPacketAsAVlp16Datagram) {
     EXPECT_EQ(be16(ip + 20 + 4), 8u + 1206u);
     EXPECT_EQ(be16(ip + 20 + 6), 0u);
     EXPECT_TRUE(std::equal(packets[i].bytes.begin(), packets[i].bytes.end(), bytes.begin() + (ip + 28)));
+  }
+}
+
+TEST(LidarSimTest, PcapWriterFilesReadBackThroughLibpcap) {
+  const std::filesystem::path path = std::filesystem::temp_directory_path() / "kart_test_lidar_sim_libpcap.pcap";
+  std::vector<std::vector<std::uint8_t>> payloads(3);
+  payloads[0].resize(vlp::kDataPacketBytes);
+  for (std::size_t i = 0; i < payloads[0].size(); ++i) payloads[0][i] = static_cast<std::uint8_t>(i * 7 + 3);
+  payloads[1].assign(vlp::kPositionPacketBytes, 0x5a);
+  // payloads[2]: an empty datagram
+  const double stamps[3] = {1700000000.25, 1700000001.0000004, 12.9999996};  // the last rounds up to 13 s
+  const std::uint16_t ports[3] = {kVlp16DataPort, kVlp16PositionPort, 9000};
+  {
+    PcapWriter writer(path.string());
+    for (int i = 0; i < 3; ++i) ASSERT_TRUE(writer.write_udp(payloads[i], stamps[i], ports[i]));
+    writer.flush();
+    EXPECT_EQ(writer.packets_written(), 3u);
+  }
+  char err[PCAP_ERRBUF_SIZE] = {};
+  pcap_t* in = pcap_open_offline(path.string().c_str(), err);
+  ASSERT_NE(in, nullptr) << err;
+  EXPECT_EQ(pcap_datalink(in), DLT_EN10MB);
+  EXPECT_EQ(pcap_snapshot(in), 65535);
+  EXPECT_EQ(pcap_major_version(in), 2);
+  EXPECT_EQ(pcap_minor_version(in), 4);
+  const long long want_sec[3] = {1700000000, 1700000001, 13};
+  const long long want_usec[3] = {250000, 0, 0};
+  int count = 0;
+  pcap_pkthdr* hdr = nullptr;
+  const u_char* data = nullptr;
+  int r = 0;
+  while ((r = pcap_next_ex(in, &hdr, &data)) == 1) {
+    ASSERT_LT(count, 3) << "more records than datagrams written";
+    const auto& payload = payloads[static_cast<std::size_t>(count)];
+    EXPECT_EQ(hdr->ts.tv_sec, want_sec[count]) << "record " << count;
+    EXPECT_EQ(hdr->ts.tv_usec, want_usec[count]) << "record " << count;
+    ASSERT_EQ(hdr->caplen, 14u + 20u + 8u + payload.size()) << "record " << count;
+    EXPECT_EQ(hdr->len, hdr->caplen);
+    EXPECT_EQ((data[36] << 8) | data[37], ports[count]) << "UDP destination port, record " << count;
+    EXPECT_TRUE(std::equal(payload.begin(), payload.end(), data + 42)) << "payload of record " << count;
+    ++count;
+  }
+  EXPECT_EQ(r, PCAP_ERROR_BREAK) << pcap_geterr(in);  // the end of the file, not an error
+  EXPECT_EQ(count, 3);
+  pcap_close(in);
+  std::filesystem::remove(path);
+}
+
+TEST(LidarSimTest, PcapWriterSaysWhyItCannotCreateTheFile) {
+  const std::string path = (std::filesystem::temp_directory_path() / "kart_no_such_dir" / "x.pcap").string();
+  try {
+    PcapWriter writer(path);
+    ADD_FAILURE() << "created " << path;
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path), std::string::npos) << what;
+    EXPECT_NE(what.find("No such file or directory"), std::string::npos) << what;
   }
 }
 
