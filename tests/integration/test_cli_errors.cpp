@@ -6,6 +6,8 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "kart/common/config.hpp"
 #include "kart/common/vehicle.hpp"
@@ -215,6 +217,57 @@ namespace {
 using namespace std::chrono_literals;
 
 // The exit codes a script relies on: listed by --help of both commands that drive a run.
+// `kart topic pub --replay` reads JSON lines: one that is not JSON, or lacks a field, or has one of the wrong
+// kind, stops it with the file, the line and what is wrong, before anything is sent.
+TEST_F(CliErrors, ARecordingThatIsNotRightIsRefusedWithItsLine) {
+  const std::string guid = "01.0f.00.00.00.00.00.00.00.00.00.01|0.0.1.3";
+  const std::string good = "{\"stamp_ns\":1700000000000000000,\"frame_id\":\"base\",\"steering_rad\":0.01,"
+                           "\"steering_velocity\":0,\"speed_mps\":6.85,\"accel_mps2\":-0.5,\"jerk\":0,"
+                           "\"source\":\"" + guid + "\",\"source_seq\":12}";
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string line = good;
+    const auto at = line.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return at == std::string::npos ? line : line.replace(at, from.size(), to);
+  };
+  struct Case {
+    std::string text;
+    std::string error;
+  };
+  const std::vector<Case> cases = {
+      {good + "\n{\"stamp_ns\": 17,", ":2: not JSON: [json.exception.parse_error"},
+      {"\n\n[\"not\", \"an\", \"object\"]\n", ":3: not a JSON object: [\"not\",\"an\",\"object\"]"},
+      {good + " trailing\n", ":1: not JSON:"},
+      {with(",\"jerk\":0", "") + "\n", ":1: no \"jerk\" in the line"},
+      {with("\"speed_mps\":6.85", "\"speed_mps\":\"fast\"") + "\n", ":1: \"speed_mps\" is not a number: \"fast\""},
+      {with("\"source\":\"" + guid + "\"", "\"source\":7") + "\n", ":1: \"source\" is not a string: 7"},
+      {with(guid, "nobody") + "\n", ":1: \"source\" is not a GUID: 'nobody'"},
+      {with("1700000000000000000", "1.7e18") + "\n", ":1: \"stamp_ns\" is not an integer: 1.7e+18"},
+      {with("\"source_seq\":12", "\"source_seq\":-1") + "\n", ":1: \"source_seq\" is out of range: -1"},
+      {with("\"frame_id\":\"base\"", "\"frame_id\":[]") + "\n", ":1: \"frame_id\" is not a string: []"},
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const std::string file = dir_ + "/recording" + std::to_string(i) + ".jsonl";
+    std::ofstream(file) << cases[i].text;
+    const auto r = kart::test::run({kart::test::kart_bin(), "topic", "pub", "rt/kart/cmd", "--replay", file,
+                                    "--wait-readers", "0", "--timeout-s", "5"},
+                                   60s);
+    EXPECT_EQ(r.exit_code, 1) << cases[i].text << "\n" << r.err;
+    EXPECT_NE(r.err.find("kart: error: " + file + cases[i].error), std::string::npos) << cases[i].text << "\n" << r.err;
+    EXPECT_EQ(r.out.find("\"event\":\"sent\""), std::string::npos) << "sent from a bad recording:\n" << r.out;
+  }
+  // The good line is sent, with its stamp to the nanosecond.
+  const std::string file = dir_ + "/recording.jsonl";
+  std::ofstream(file) << with("1700000000000000000", "1700000000000000123") << "\n";
+  const auto r = kart::test::run({kart::test::kart_bin(), "topic", "pub", "rt/kart/cmd", "--replay", file,
+                                  "--wait-readers", "0", "--timeout-s", "5"},
+                                 60s);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("{\"event\":\"sent\",\"topic\":\"rt/kart/cmd\",\"index\":0,\"stamp_ns\":1700000000000000123,"),
+            std::string::npos)
+      << r.out << r.err;
+}
+
 TEST_F(CliErrors, SimAndUpListTheirExitCodes) {
   for (const char* cmd : {"sim", "up"}) {
     const auto r = kart::test::run({kart::test::kart_bin(), cmd, "--help"}, 30s);

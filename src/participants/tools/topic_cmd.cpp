@@ -4,9 +4,12 @@
 // For fault tests on rt/kart/cmd: `echo --record FILE` writes every command (content, stamp and the cloud it was
 // derived from) as a JSON line, and `pub --replay FILE` sends them again, with their old stamps or restamped
 // (--stamp-offset-s) and with their source sequence shifted (--source-seq-offset), as a replay or a forgery would.
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -14,6 +17,8 @@
 #include <string_view>
 #include <type_traits>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "command.hpp"
 #include "dds_options.hpp"
@@ -216,36 +221,86 @@ struct RecordedCommand {
   eprosima::fastrtps::rtps::SampleIdentity source;
 };
 
+using Json = nlohmann::ordered_json;
+
+// One line of JSON; bytes that are not UTF-8 (a frame id may hold any) become U+FFFD.
+std::string json_line(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }
+
+// A float as the number that prints with 9 significant digits, which reads back to the same float; null (read
+// back as NaN) when it is not finite.
+Json float_value(float v) {
+  if (!std::isfinite(v)) return nullptr;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(v));
+  return std::strtod(buf, nullptr);
+}
+
 std::string record_line(const ackermann_msgs::msg::AckermannDriveStamped& m,
                         const eprosima::fastrtps::rtps::SampleIdentity& source) {
   std::ostringstream guid;
   guid << source.writer_guid();
-  char buf[512];
-  // %.9g prints a float so that it reads back to the same value.
-  std::snprintf(buf, sizeof buf,
-                "{\"stamp_ns\":%lld,\"frame_id\":\"%s\",\"steering_rad\":%.9g,\"steering_velocity\":%.9g,"
-                "\"speed_mps\":%.9g,\"accel_mps2\":%.9g,\"jerk\":%.9g,\"source\":\"%s\",\"source_seq\":%lld}",
-                static_cast<long long>(from_time(m.header().stamp())), m.header().frame_id().c_str(),
-                m.drive().steering_angle(), m.drive().steering_angle_velocity(), m.drive().speed(),
-                m.drive().acceleration(), m.drive().jerk(), guid.str().c_str(),
-                static_cast<long long>(source.sequence_number().to64long()));
-  return buf;
+  Json j = Json::object();
+  j["stamp_ns"] = static_cast<std::int64_t>(from_time(m.header().stamp()));
+  j["frame_id"] = m.header().frame_id();
+  j["steering_rad"] = float_value(m.drive().steering_angle());
+  j["steering_velocity"] = float_value(m.drive().steering_angle_velocity());
+  j["speed_mps"] = float_value(m.drive().speed());
+  j["accel_mps2"] = float_value(m.drive().acceleration());
+  j["jerk"] = float_value(m.drive().jerk());
+  j["source"] = guid.str();
+  j["source_seq"] = static_cast<std::uint64_t>(source.sequence_number().to64long());
+  return json_line(j);
 }
 
-// The value after "key": in one of our own record lines (flat JSON, no nesting).
-std::optional<std::string> field(const std::string& line, const std::string& key) {
-  const std::string k = "\"" + key + "\":";
-  const auto at = line.find(k);
-  if (at == std::string::npos) return std::nullopt;
-  const auto b = at + k.size();
-  if (b < line.size() && line[b] == '"') {
-    const auto e = line.find('"', b + 1);
-    if (e == std::string::npos) return std::nullopt;
-    return line.substr(b + 1, e - b - 1);
+// One line of a recording, parsed; every complaint names the file and the line.
+class RecordLine {
+ public:
+  RecordLine(const std::string& text, std::string where) : where_(std::move(where)) {
+    try {
+      j_ = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::parse_error& e) {
+      throw cli::UsageError(where_ + "not JSON: " + e.what());
+    }
+    if (!j_.is_object()) throw cli::UsageError(where_ + "not a JSON object: " + clipped(j_));
   }
-  const auto e = line.find_first_of(",}", b);
-  return line.substr(b, e == std::string::npos ? std::string::npos : e - b);
-}
+
+  const nlohmann::json& at(const char* key) const {
+    const auto it = j_.find(key);
+    if (it == j_.end()) throw cli::UsageError(where_ + "no \"" + key + "\" in the line");
+    return *it;
+  }
+  bool has(const char* key) const { return j_.contains(key); }
+
+  // A float field: a number, or null for one that was not finite.
+  float real(const char* key) const {
+    const auto& v = at(key);
+    if (v.is_null()) return std::numeric_limits<float>::quiet_NaN();
+    if (!v.is_number()) throw cli::UsageError(where_ + "\"" + key + "\" is not a number: " + clipped(v));
+    return static_cast<float>(v.get<double>());
+  }
+  template <typename Int>
+  Int integer(const char* key) const {
+    const auto& v = at(key);
+    if (!v.is_number_integer()) throw cli::UsageError(where_ + "\"" + key + "\" is not an integer: " + clipped(v));
+    if (v.is_number_unsigned() ? v.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<Int>::max())
+                               : v.get<std::int64_t>() < static_cast<std::int64_t>(std::numeric_limits<Int>::min()))
+      throw cli::UsageError(where_ + "\"" + key + "\" is out of range: " + clipped(v));
+    return v.get<Int>();
+  }
+  std::string text(const char* key) const {
+    const auto& v = at(key);
+    if (!v.is_string()) throw cli::UsageError(where_ + "\"" + key + "\" is not a string: " + clipped(v));
+    return v.get<std::string>();
+  }
+
+ private:
+  static std::string clipped(const nlohmann::json& v) {
+    std::string s = v.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    return s.size() > 80 ? s.substr(0, 77) + "..." : s;
+  }
+  std::string where_;
+  nlohmann::json j_;
+};
 
 std::vector<RecordedCommand> load_recording(const std::string& path) {
   std::ifstream in(path);
@@ -254,36 +309,23 @@ std::vector<RecordedCommand> load_recording(const std::string& path) {
   std::string line;
   for (int n = 1; std::getline(in, line); ++n) {
     if (line.empty()) continue;
-    const std::string where = path + ":" + std::to_string(n) + ": ";
-    auto number = [&](const char* key) {
-      const auto v = field(line, key);
-      if (!v) throw cli::UsageError(where + "no \"" + key + "\" in the line");
-      try {
-        std::size_t used = 0;
-        const double d = std::stod(*v, &used);
-        if (used == v->size()) return d;
-      } catch (const std::exception&) {
-      }
-      throw cli::UsageError(where + "\"" + key + "\" is not a number: '" + *v + "'");
-    };
-    const auto guid = field(line, "source");
-    if (!guid) throw cli::UsageError(where + "no \"source\" in the line");
-    std::istringstream g(*guid);
+    const RecordLine rec(line, path + ":" + std::to_string(n) + ": ");
+    const std::string guid = rec.text("source");
+    std::istringstream g(guid);
     eprosima::fastrtps::rtps::GUID_t writer;
     g >> writer;
     if (g.fail() || writer == eprosima::fastrtps::rtps::c_Guid_Unknown)
-      throw cli::UsageError(where + "\"source\" is not a GUID: '" + *guid + "'");
+      throw cli::UsageError(path + ":" + std::to_string(n) + ": \"source\" is not a GUID: '" + guid + "'");
     RecordedCommand r;
     r.source.writer_guid(writer);
-    r.source.sequence_number(
-        eprosima::fastrtps::rtps::SequenceNumber_t(static_cast<std::uint64_t>(number("source_seq"))));
-    r.msg.header().stamp(to_time(static_cast<std::int64_t>(number("stamp_ns"))));
-    r.msg.header().frame_id(field(line, "frame_id").value_or("base"));
-    r.msg.drive().steering_angle(static_cast<float>(number("steering_rad")));
-    r.msg.drive().steering_angle_velocity(static_cast<float>(number("steering_velocity")));
-    r.msg.drive().speed(static_cast<float>(number("speed_mps")));
-    r.msg.drive().acceleration(static_cast<float>(number("accel_mps2")));
-    r.msg.drive().jerk(static_cast<float>(number("jerk")));
+    r.source.sequence_number(eprosima::fastrtps::rtps::SequenceNumber_t(rec.integer<std::uint64_t>("source_seq")));
+    r.msg.header().stamp(to_time(rec.integer<std::int64_t>("stamp_ns")));
+    r.msg.header().frame_id(rec.has("frame_id") ? rec.text("frame_id") : std::string("base"));
+    r.msg.drive().steering_angle(rec.real("steering_rad"));
+    r.msg.drive().steering_angle_velocity(rec.real("steering_velocity"));
+    r.msg.drive().speed(rec.real("speed_mps"));
+    r.msg.drive().acceleration(rec.real("accel_mps2"));
+    r.msg.drive().jerk(rec.real("jerk"));
     out.push_back(std::move(r));
   }
   if (out.empty()) throw cli::UsageError("the recording '" + path + "' holds no command");
@@ -292,8 +334,16 @@ std::vector<RecordedCommand> load_recording(const std::string& path) {
 
 void print_line(const char* event, const std::string& topic, int index, std::int64_t stamp_ns, std::size_t size,
                 const std::string& digest) {
-  std::printf("{\"event\":\"%s\",\"topic\":\"%s\",\"index\":%d,\"stamp_ns\":%lld,\"size\":%zu,\"digest\":\"%s\"}\n",
-              event, topic.c_str(), index, static_cast<long long>(stamp_ns), size, digest.c_str());
+  const Json j = {{"event", event}, {"topic", topic}, {"index", index},
+                  {"stamp_ns", stamp_ns}, {"size", size},   {"digest", digest}};
+  std::printf("%s\n", json_line(j).c_str());
+  std::fflush(stdout);
+}
+
+// {"event":"matched","topic":...,"readers"|"writers":n}
+void print_matched(const std::string& topic, const char* endpoints, int n) {
+  const Json j = {{"event", "matched"}, {"topic", topic}, {endpoints, n}};
+  std::printf("%s\n", json_line(j).c_str());
   std::fflush(stdout);
 }
 
@@ -312,8 +362,7 @@ int publish(Participant& p, const Options& o, const char* type, const char* prof
     std::fprintf(stderr, "kart topic pub: no reader matched %s within %.1f s\n", o.topic.c_str(), o.timeout_s);
     return 3;
   }
-  std::printf("{\"event\":\"matched\",\"topic\":\"%s\",\"readers\":%d}\n", o.topic.c_str(), writer.matched());
-  std::fflush(stdout);
+  print_matched(o.topic, "readers", writer.matched());
   if (o.go_on_stdin) {
     std::string line;
     if (!std::getline(std::cin, line)) return 3;
@@ -389,8 +438,7 @@ int echo(Participant& p, const Options& o, const char* type, const char* profile
   bool announced = false;
   while (!Shutdown::requested() && std::chrono::steady_clock::now() < deadline) {
     if (!announced && reader.matched() > 0) {
-      std::printf("{\"event\":\"matched\",\"topic\":\"%s\",\"writers\":%d}\n", o.topic.c_str(), reader.matched());
-      std::fflush(stdout);
+      print_matched(o.topic, "writers", reader.matched());
       announced = true;
     }
     Shutdown::wait_for(std::chrono::milliseconds(announced ? 100 : 5));
