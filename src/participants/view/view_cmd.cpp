@@ -13,6 +13,7 @@
 #include <opencv2/highgui.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
@@ -21,6 +22,8 @@
 #include <mutex>
 #include <optional>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "command.hpp"
 #include "dds_options.hpp"
@@ -37,6 +40,22 @@ namespace fs = std::filesystem;
 using eprosima::fastdds::dds::SampleInfo;
 constexpr const char* kLog = "view";
 constexpr const char* kWindow = "kart view";
+using Json = nlohmann::ordered_json;
+
+// One JSON line on stdout; bytes that are not UTF-8 (a file name may hold any) become U+FFFD.
+void print_line(const Json& j) {
+  std::printf("%s\n", j.dump(-1, ' ', false, Json::error_handler_t::replace).c_str());
+  std::fflush(stdout);
+}
+
+// A grid's age to 0.1 ms; null while it is unknown.
+Json age_value(double age_s) {
+  if (!std::isfinite(age_s)) return nullptr;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4f", age_s);
+  return std::strtod(buf, nullptr);
+}
+
 // The viewer's only QoS profile: every reader uses it, whatever the writer offers.
 constexpr const char* kViewerReader = "viewer_reader";
 // How long a frame waits for the path and goal the planner derives from its grid (a few ms after the grid on the kart).
@@ -265,9 +284,11 @@ int run(const Options& o) {
       }
       if (!ok) throw std::runtime_error("kart view: cannot write " + file);
       ++written;
-      std::printf("{\"event\":\"frame\",\"index\":%llu,\"file\":\"%s\",\"grid_age_s\":%.4f,\"path_points\":%zu}\n",
-                  static_cast<unsigned long long>(frames), file.c_str(), scene.grid_age_s, frame.path.size());
-      std::fflush(stdout);
+      print_line({{"event", "frame"},
+                  {"index", frames},
+                  {"file", file},
+                  {"grid_age_s", age_value(scene.grid_age_s)},
+                  {"path_points", frame.path.size()}});
       if (o.max_frames > 0 && written >= static_cast<std::uint64_t>(o.max_frames)) break;
     } else {
       if (!window_open) {
@@ -289,11 +310,11 @@ int run(const Options& o) {
     grids = latest.grids;
     malformed = latest.malformed;
   }
-  std::printf("{\"event\":\"done\",\"frames\":%llu,\"%s\":%llu,\"grids_received\":%llu,\"grids_malformed\":%llu}\n",
-              static_cast<unsigned long long>(frames), o.headless ? "written" : "shown",
-              static_cast<unsigned long long>(written), static_cast<unsigned long long>(grids),
-              static_cast<unsigned long long>(malformed));
-  std::fflush(stdout);
+  print_line({{"event", "done"},
+              {"frames", frames},
+              {o.headless ? "written" : "shown", written},
+              {"grids_received", grids},
+              {"grids_malformed", malformed}});
   (void)grid_reader;
   (void)path_reader;
   (void)goal_reader;

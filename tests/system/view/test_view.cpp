@@ -11,6 +11,7 @@
 #include <fastdds/rtps/builtin/data/ParticipantProxyData.h>
 #include <fastdds/rtps/builtin/data/ReaderProxyData.h>
 #include <fastdds/rtps/builtin/data/WriterProxyData.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
@@ -21,7 +22,6 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
-#include <regex>
 #include <set>
 
 #include "framework/participant.hpp"
@@ -97,13 +97,28 @@ class DiscoveryLog : public eprosima::fastdds::dds::DomainParticipantListener {
 
 bool is_grey(const cv::Vec3b& v) { return v[0] == v[1] && v[1] == v[2]; }
 
+// One line the viewer printed on stdout, where every line is a JSON object; a line that is not fails the test.
+nlohmann::json json_line(const std::string& line) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(line);
+  } catch (const nlohmann::json::parse_error& e) {
+    ADD_FAILURE() << "the viewer printed a line that is not JSON: " << line << "\n" << e.what();
+    return nlohmann::json::object();
+  }
+  if (!j.is_object()) {
+    ADD_FAILURE() << "the viewer printed a line that is not a JSON object: " << line;
+    return nlohmann::json::object();
+  }
+  return j;
+}
+
 // The file of the last "frame" line the viewer printed.
 std::string last_frame_file(const std::vector<std::string>& lines) {
   std::string file;
-  const std::regex re("\"event\":\"frame\".*\"file\":\"([^\"]+)\"");
   for (const auto& l : lines) {
-    std::smatch m;
-    if (std::regex_search(l, m, re)) file = m[1];
+    const nlohmann::json j = json_line(l);
+    if (j.value("event", "") == "frame") file = j.value("file", "");
   }
   return file;
 }
@@ -137,7 +152,7 @@ TEST_F(View, HeadlessFramesShowConesPathAndKartAndTheViewerHasNoWriter) {
   const auto done = view.wait_for_text("\"event\":\"done\"", 280s);
   ASSERT_TRUE(done.has_value()) << "the viewer did not finish\n" << view.err_text() << "\nkart up:\n" << up.err_text();
   EXPECT_EQ(view.wait(30s), 0) << view.err_text();
-  EXPECT_NE(done->find("\"written\":8"), std::string::npos) << *done;
+  EXPECT_EQ(json_line(*done).value("written", -1), 8) << *done;
 
   // Discovery: the viewer's readers are the five topics, all best effort and volatile; it announced no writer
   // (while the stack's own writers were seen, so the observer was listening).
@@ -272,7 +287,7 @@ TEST_F(View, UnderXvfbTheWindowShowsFrames) {
   const auto done = view.wait_for_text("\"event\":\"done\"", 180s);
   ASSERT_TRUE(done.has_value()) << view.err_text();
   EXPECT_EQ(view.wait(30s), 0) << view.err_text();
-  EXPECT_NE(done->find("\"shown\":5"), std::string::npos) << *done;
+  EXPECT_EQ(json_line(*done).value("shown", -1), 5) << *done;
   up.signal(SIGINT);
   up.wait(60s);
 }
