@@ -1,6 +1,6 @@
 // `kart plan COSTMAP.png`: the expansion planner offline on a grid image. The image is 8-bit grayscale,
 // cost = round(pixel * 100 / 255); the kart sits at row H/2, column W/2 (integer division) and forward is up
-// (the row index decreases). Prints {"goal": {...}, "path": [...]} in image rows and columns.
+// (the row index decreases). Prints {"goal":{...},"path":[...]} on one line, in image rows and columns.
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -12,6 +12,8 @@
 #include <memory>
 #include <string>
 #include <system_error>
+
+#include <nlohmann/json.hpp>
 
 #include "command.hpp"
 #include "kart/common/types.hpp"
@@ -153,14 +155,10 @@ int run_plan(PlanOptions o) {
   path.reserve(params.max_expansions);
   kart::planning::expansion_plan(grid, Cell{img.rows / 2, img.cols / 2}, -1, params, path);
 
-  std::string json = "{\"goal\": {\"row\": " + std::to_string(path.goal.row) + ", \"col\": " +
-                     std::to_string(path.goal.col) + "}, \"path\": [";
-  for (std::size_t i = 0; i < path.cells.size(); ++i) {
-    if (i) json += ", ";
-    json += "{\"row\": " + std::to_string(path.cells[i].row) + ", \"col\": " + std::to_string(path.cells[i].col) + "}";
-  }
-  json += "]}";
-  std::printf("%s\n", json.c_str());
+  nlohmann::ordered_json out = {{"goal", {{"row", path.goal.row}, {"col", path.goal.col}}},
+                                {"path", nlohmann::ordered_json::array()}};
+  for (const Cell& c : path.cells) out["path"].push_back(nlohmann::ordered_json{{"row", c.row}, {"col", c.col}});
+  std::printf("%s\n", out.dump().c_str());
   // Metric read-out on stderr so stdout stays exactly the JSON.
   std::fprintf(stderr, "goal %.2f m ahead, %.2f m to the %s (resolution %.3f m)\n",
                (img.rows / 2 - path.goal.row) * o.resolution_m, std::abs(path.goal.col - img.cols / 2) * o.resolution_m,

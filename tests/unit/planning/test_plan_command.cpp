@@ -10,9 +10,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "kart/planning/expansion_planner.hpp"
 #include "track_grids.hpp"
@@ -130,13 +131,20 @@ TEST_F(PlanCommandTest, PrintsTheExpectedJsonForATrackImage) {
   write_png(png, w, h, 1, img);
   const CommandResult r = run(png + " --check-width 15 --max-expansions 60 --resolution 0.1");
   ASSERT_EQ(r.status, 0) << r.err;
-  // Exactly the JSON object on one line.
-  const std::regex shape(R"(^\{"goal": \{"row": -?\d+, "col": -?\d+\}, "path": \[(\{"row": -?\d+, "col": -?\d+\}(, )?)+\]\}\n$)");
-  ASSERT_TRUE(std::regex_match(r.out, shape)) << r.out;
-  std::vector<Cell> cells;
-  const std::regex cell(R"(\{"row": (-?\d+), "col": (-?\d+)\})");
-  for (auto it = std::sregex_iterator(r.out.begin(), r.out.end(), cell); it != std::sregex_iterator(); ++it)
-    cells.push_back(Cell{std::stoi((*it)[1]), std::stoi((*it)[2])});
+  // Exactly one JSON object on one line: {"goal": {"row", "col"}, "path": [{"row", "col"}, ...]}.
+  ASSERT_FALSE(r.out.empty());
+  EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << r.out;
+  EXPECT_EQ(r.out.rfind("{\"goal\":", 0), 0u) << r.out;
+  nlohmann::json out;
+  ASSERT_NO_THROW(out = nlohmann::json::parse(r.out)) << r.out;
+  ASSERT_TRUE(out.is_object()) << r.out;
+  EXPECT_EQ(out.size(), 2u) << r.out;
+  const auto cell_of = [](const nlohmann::json& j) {
+    EXPECT_EQ(j.size(), 2u) << j;
+    return Cell{j.at("row").get<int>(), j.at("col").get<int>()};
+  };
+  std::vector<Cell> cells = {cell_of(out.at("goal"))};
+  for (const auto& c : out.at("path")) cells.push_back(cell_of(c));
   ASSERT_EQ(cells.size(), 62u);  // the goal, then start + 60 steps
   const Cell goal = cells.front();
   cells.erase(cells.begin());
