@@ -5,10 +5,11 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <csignal>
+
+#include <nlohmann/json.hpp>
 
 #include "process.hpp"
 
@@ -23,17 +24,19 @@ struct Sample {
 };
 
 std::map<int, Sample> parse(const std::vector<std::string>& lines, const std::string& event) {
-  static const std::regex re(
-      R"re(\{"event":"(\w+)","topic":"[^"]+","index":(\d+),"stamp_ns":(-?\d+),"size":(\d+),"digest":"([0-9a-f]+)"\})re");
   std::map<int, Sample> out;
-  std::smatch m;
   for (const auto& l : lines) {
-    if (std::regex_match(l, m, re) && m[1] == event) {
-      // Receivers number samples in arrival order; the stamp names the sample sent (index = stamp step).
-      const long long stamp = std::stoll(m[3]);
-      const int sent_index = static_cast<int>((stamp - 1700000000000000000LL) / 100000000LL);
-      out[sent_index] = Sample{sent_index, m[5], std::stoll(m[4])};
+    // `kart topic` prints one JSON object a line: {"event", "topic", "index", "stamp_ns", "size", "digest"}.
+    const auto j = nlohmann::json::parse(l, nullptr, /*allow_exceptions=*/false);
+    if (!j.is_object()) {
+      ADD_FAILURE() << "not a JSON object: " << l;
+      continue;
     }
+    if (j.value("event", "") != event) continue;
+    // Receivers number samples in arrival order; the stamp names the sample sent (index = stamp step).
+    const auto stamp = j.at("stamp_ns").get<long long>();
+    const int sent_index = static_cast<int>((stamp - 1700000000000000000LL) / 100000000LL);
+    out[sent_index] = Sample{sent_index, j.at("digest").get<std::string>(), j.at("size").get<long long>()};
   }
   return out;
 }

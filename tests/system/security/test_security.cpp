@@ -26,6 +26,8 @@
 #include <sstream>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "kart/can/codec.hpp"
 #include "kart/can/frame.hpp"
 #include "kart/common/clock.hpp"
@@ -373,10 +375,13 @@ TEST_F(Security, AuthenticatedIntruderCannotWriteCommandsAndDoesNotMoveTheKart) 
 // Sample `i` of `kart topic pub --live` names related sequence i+1: the driver puts its low byte in the frame.
 std::map<int, std::int64_t> sent_stamps(const std::vector<std::string>& lines) {
   std::map<int, std::int64_t> out;
-  const std::regex re("\"event\":\"sent\".*\"index\":([0-9]+),\"stamp_ns\":([0-9]+)");
   for (const auto& l : lines) {
-    std::smatch m;
-    if (std::regex_search(l, m, re)) out[std::stoi(m[1])] = std::stoll(m[2]);
+    const auto j = nlohmann::json::parse(l, nullptr, /*allow_exceptions=*/false);
+    if (!j.is_object()) {
+      ADD_FAILURE() << "kart topic pub printed a line that is not a JSON object: " << l;
+      continue;
+    }
+    if (j.value("event", "") == "sent") out[j.at("index").get<int>()] = j.at("stamp_ns").get<std::int64_t>();
   }
   return out;
 }
