@@ -27,6 +27,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -36,6 +37,8 @@
 #include <numeric>
 #include <sstream>
 #include <thread>
+
+#include <nlohmann/json.hpp>
 
 #include "dds_options.hpp"
 #include "framework/convert.hpp"
@@ -446,11 +449,19 @@ class PingPong {
   bool done_ = false;
 };
 
-std::string json_stats(const Stats& s) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "{\"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f, \"min\": %.3f, \"mean\": %.3f}", s.p50,
-                s.p99, s.max, s.min, s.mean);
-  return buf;
+using Json = nlohmann::ordered_json;
+
+// A figure in microseconds to 0.001 us; null when it is not finite.
+Json micros(double us) {
+  if (!std::isfinite(us)) return nullptr;
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.3f", us);
+  return std::strtod(buf, nullptr);
+}
+
+Json json_stats(const Stats& s) {
+  return {{"p50", micros(s.p50)}, {"p99", micros(s.p99)}, {"max", micros(s.max)}, {"min", micros(s.min)},
+          {"mean", micros(s.mean)}};
 }
 
 int run_ping(const Options& o, const std::string& command) {
@@ -489,10 +500,17 @@ int run_ping(const Options& o, const std::string& command) {
               static_cast<unsigned long long>(pp.lost()), s.p50, s.p99, s.max);
   if (!o.out.empty()) {
     std::ofstream f(o.out);
-    f << "{\"payload\": \"" << o.payload << "\", \"path\": \"" << o.path << "\", \"transport\": \"" << o.transport
-      << "\", \"profiles\": \"" << dds::resolve_profiles_file(o.dds) << "\", \"serialized_bytes\": " << bytes
-      << ", \"samples\": " << one_way.size() << ", \"warmup\": " << o.warmup << ", \"lost\": " << pp.lost()
-      << ", \"one_way_us\": " << json_stats(s) << ", \"command\": \"" << command << "\"}\n";
+    const Json figures = {{"payload", o.payload},
+                          {"path", o.path},
+                          {"transport", o.transport},
+                          {"profiles", dds::resolve_profiles_file(o.dds)},
+                          {"serialized_bytes", bytes},
+                          {"samples", one_way.size()},
+                          {"warmup", o.warmup},
+                          {"lost", pp.lost()},
+                          {"one_way_us", json_stats(s)},
+                          {"command", command}};
+    f << figures.dump(-1, ' ', false, Json::error_handler_t::replace) << "\n";
     if (!f) throw std::runtime_error("cannot write " + o.out);
   }
   return 0;
