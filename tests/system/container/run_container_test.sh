@@ -40,6 +40,7 @@ stage() { echo "== [$(( $(date +%s) - t_start )) s] $*"; }
 
 [ "$(id -u)" -eq 0 ] || skip "needs root (debootstrap, and podman with the host's network and IPC)"
 command -v podman >/dev/null || skip "podman not found"
+command -v python3 >/dev/null || skip "python3 not found (reads the run report)"
 command -v runc >/dev/null || [ -x /usr/sbin/runc ] || skip "runc not found"
 [ -r "$SRC/docker/Dockerfile" ] || die "no $SRC/docker/Dockerfile"
 mkdir -p "$WORK" || die "cannot create $WORK"
@@ -168,12 +169,18 @@ done
 REPORT=$OUT/report.json
 [ -s "$REPORT" ] || { logs; die "no report in the mounted folder ($REPORT)"; }
 cat "$REPORT"
-field() { sed -n "s/^ *\"$1\": *\"\{0,1\}\([^\",]*\)\"\{0,1\},\{0,1\}$/\1/p" "$REPORT" | head -n 1; }
+# A top-level member of the report as text (JSON true/false as written, an array as "a, b").
+field() {
+  python3 -c 'import json, sys
+v = json.load(open(sys.argv[1])).get(sys.argv[2])
+print(json.dumps(v) if isinstance(v, bool) else ", ".join(map(str, v)) if isinstance(v, list) else "" if v is None else v)' \
+    "$REPORT" "$1"
+}
 [ "$(field result)" = completed ] || die "result is '$(field result)', not completed"
 [ "$(field laps_completed)" = 1 ] || die "laps_completed is '$(field laps_completed)', not 1"
 [ "$(field cone_hits)" = 0 ] || die "cone_hits is '$(field cone_hits)', not 0"
 [ "$(field off_track)" = false ] || die "off_track is '$(field off_track)'"
 [ "$(head -c 8 "$OUT/lap.png" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] || die "no PNG picture at $OUT/lap.png"
-lap_s=$(sed -n 's/^ *"lap_times_s": *\[\([^]]*\)\].*/\1/p' "$REPORT")
+lap_s=$(field lap_times_s)
 stage "lap $lap_s s, $(field avg_speed_mps) m/s, no cone hit; report and picture in $OUT"
 echo "KART-CONTAINER-TEST: PASS"

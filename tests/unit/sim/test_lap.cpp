@@ -375,6 +375,8 @@ TEST(LapEvaluatorTest, AnObstacleOnTheTrackCountsWhenTheOutlineTouchesItAndOnlyT
     RunReport r;
     fill_from_summary(r, t, eval.summary());
     EXPECT_EQ(r.obstacle_hits, eval.summary().obstacle_hits);
-    if (lateral > 0.0) EXPECT_EQ(run_exit(r), RunExit::cone_hits);
+    if (lateral > 0.0) {
+      EXPECT_EQ(run_exit(r), RunExit::cone_hits);
+    }
   }
 }
