@@ -45,3 +45,12 @@ planner:
     min_boundary_cost: 50          # no cell this costly anywhere: no track boundary in view, stop
     max_unknown_fraction: 0.5
     forward_region_half_width_m: 3.0
+  footprint_guard:               # the kart's body swept along the steering's arc, up to the pursuit's lookahead
+    enabled: true
+    obstacle_cost: 100           # a cone's saturated core and the walls between cones; unknown cells are not
+    clearance_m: 0.05            # the 1.8 x 1.2 m body grown by this on every side
+    step_m: 0.1
+    min_horizon_m: 2.0
+    steering_candidates: 21      # angles tried across the steering range where the pursuit's arc would touch
+    max_deviation_rad: 1.0       # at most this far from the pursuit's angle (1 rad: the whole steering range)
+    stop_margin_m: 0.2           # the speed stops the body this short of what is left in the way

@@ -9,7 +9,7 @@ constexpr Addition kAll[kAdditionCount] = {
     Addition::fast_ground,       Addition::tuned_blur,      Addition::cone_normalise, Addition::cone_links,
     Addition::valley,            Addition::blind_zone_memory, Addition::turning_expansion,
     Addition::speed_lookahead,   Addition::speed_policy,    Addition::dead_end_stop,  Addition::grid_checks,
-    Addition::confirmed_corridor};
+    Addition::confirmed_corridor, Addition::footprint_guard};
 
 std::string names_list() {
   std::string s;
@@ -32,6 +32,7 @@ const char* name(Addition a) {
     case Addition::dead_end_stop: return "dead-end-stop";
     case Addition::grid_checks: return "grid-checks";
     case Addition::confirmed_corridor: return "confirmed-corridor";
+    case Addition::footprint_guard: return "footprint-guard";
   }
   return "?";
 }
@@ -50,6 +51,7 @@ const char* description(Addition a) {
     case Addition::dead_end_stop: return "planner: a controlled stop before a blocked path (wall, upside-down U)";
     case Addition::grid_checks: return "planner: stop on an empty, degraded or mostly unknown grid, or no boundary";
     case Addition::confirmed_corridor: return "planner: speed that stops short of where a boundary is not seen on both sides";
+    case Addition::footprint_guard: return "planner: the body swept along the steering's arc; another angle or a stop before a cone";
   }
   return "?";
 }

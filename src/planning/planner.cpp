@@ -34,7 +34,8 @@ constexpr double kNsPerS = 1e9;
 Planner::Planner(PlannerParams params, VehicleParams vehicle)
     : params_(std::move(params)),
       vehicle_(std::move(vehicle)),
-      speed_(params_.speed, vehicle_, static_cast<std::size_t>(params_.expansion.max_expansions) + 1) {
+      speed_(params_.speed, vehicle_, static_cast<std::size_t>(params_.expansion.max_expansions) + 1),
+      guard_(vehicle_, params_.guard) {
   vehicle_.validate();
   params_.validate(vehicle_);
   const std::size_t n = static_cast<std::size_t>(params_.expansion.max_expansions) + 1;
@@ -186,6 +187,9 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   d.max_abs_path_curvature_1pm = 0.0;
   d.confirmed_arc_m = 0.0;
   d.corridor_confirmed = true;
+  d.guard_hit = false;
+  d.guard_steered = false;
+  d.guard_free_m = 0.0;
   out_.stop_detail[0] = '\0';
   out_.grid_stamp_ns = grid.stamp_ns;
   out_.grid_seq = grid.seq;
@@ -296,6 +300,22 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
     stop_output(quality_stop, v_meas);
     return out_;
   }
+  // The body along the steering's arc: where the pursuit's arc would take it onto a cone, the nearest angle that
+  // does not, and a speed that stops short of what remains in the way (FootprintGuard).
+  GuardResult guard;
+  if (params_.guard.enabled && usable > 0) {
+    const double needed = v_meas * response_s + v_meas * v_meas / (2.0 * decel) + params_.guard.stop_margin_m;
+    guard = guard_.check(grid, steering, v_meas, d.lookahead_m, needed,
+                         vehicle_.max_lat_accel_mps2 * params_.speed.lat_accel_margin);
+    d.guard_hit = guard.hit;
+    d.guard_steered = guard.steered;
+    d.guard_free_m = guard.free_m;
+    if (guard.steered) {
+      steering = guard.steering_rad;
+      d.curvature_1pm = std::tan(steering) / vehicle_.wheelbase_m;
+      ++d.guard_steered_frames;
+    }
+  }
   out_.steering_rad = steering;
   last_steering_rad_ = steering;
   if (dead_end) {
@@ -346,6 +366,8 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   if (blocked)
     limits.stop_by_arc_m =
         d.blocked_arc_m - front_m - params_.safety.stop_margin_m - params_.safety.resume_margin_m;
+  if (guard.hit)
+    limits.stop_by_arc_m = std::min(limits.stop_by_arc_m, guard.free_m - params_.guard.stop_margin_m);
   // Fast mode never outruns what it sees: it can always stop its front short of the end of the seen path, by the
   // same rule as before a blocked cell, so a wall that comes into view at the horizon is no emergency.
   if (params_.speed.mode == control::SpeedMode::fast && params_.speed.brake_for_horizon && usable > 0)

@@ -31,6 +31,7 @@ void PlannerParams::validate(const VehicleParams& vehicle) const {
   speed.validate(vehicle);
   safety.validate();
   confirm.validate();
+  guard.validate();
   const std::string w = "planner";
   config::require_that(std::isfinite(max_grid_age_s) && max_grid_age_s > 0.0 && max_grid_age_s <= 5.0, w,
                        "max_grid_age_s", "must be in (0, 5] s");
@@ -84,6 +85,18 @@ PlannerParams load_planner(config::Reader& r, const VehicleParams& vehicle) {
     c.get("start_arc_m", p.confirm.start_arc_m);
     c.finish();
   }
+  if (r.has("footprint_guard")) {
+    config::Reader c = r.child("footprint_guard");
+    c.get("enabled", p.guard.enabled);
+    c.get("obstacle_cost", p.guard.obstacle_cost);
+    c.get("clearance_m", p.guard.clearance_m);
+    c.get("step_m", p.guard.step_m);
+    c.get("min_horizon_m", p.guard.min_horizon_m);
+    c.get("steering_candidates", p.guard.steering_candidates);
+    c.get("max_deviation_rad", p.guard.max_deviation_rad);
+    c.get("stop_margin_m", p.guard.stop_margin_m);
+    c.finish();
+  }
   r.finish();
   p.validate(vehicle);
   return p;
@@ -109,6 +122,7 @@ void PlannerParams::apply(const method::Method& m) {
   if (!m.has(Addition::dead_end_stop)) safety.dead_end_stop = false;
   if (!m.has(Addition::grid_checks)) safety.grid_checks = false;
   if (!m.has(Addition::confirmed_corridor)) confirm.enabled = false;
+  if (!m.has(Addition::footprint_guard)) guard.enabled = false;
 }
 
 }  // namespace kart::planning

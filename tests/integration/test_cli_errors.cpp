@@ -283,7 +283,8 @@ TEST_F(CliErrors, SimAndUpListTheirExitCodes) {
 TEST_F(CliErrors, MethodSwitchesAreCheckedAndListed) {
   const auto help = kart::test::run({kart::test::kart_bin(), "up", "--help"}, 30s);
   for (const char* name : {"fast-ground", "tuned-blur", "cone-normalise", "cone-links", "valley", "blind-zone-memory",
-                           "turning-expansion", "speed-lookahead", "speed-policy", "dead-end-stop", "grid-checks"})
+                           "turning-expansion", "speed-lookahead", "speed-policy", "dead-end-stop", "grid-checks",
+                           "confirmed-corridor", "footprint-guard"})
     EXPECT_NE(help.out.find(std::string("  ") + name + ": "), std::string::npos) << name << "\n" << help.out;
   const auto bad = kart::test::run({kart::test::kart_bin(), "up", "--sim", "--mode", "paper", "--with", "turbo",
                                     "--domain", "12"},

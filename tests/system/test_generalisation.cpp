@@ -14,10 +14,10 @@
 //     code of 2026-12-20 gave 20, 19, 20, 20, 19 and 18 of 20, the failures a stop inside or one cone touched,
 //     never off the track (before the boundary-pair links, the local map and the confirmed corridor: 10 of 20);
 //     on the code of 2026-12-21 (the local ground, the rain filter): 20 of 20;
-//   Formula Student family: the exit code agrees with the report on every track, and at most 3 of 20 runs end off
-//     the track (four runs on the final code of 2026-12-20: 1, 0, 1 and 2 off; on the code of 2026-12-21: 14 of 20
-//     clean, 2 off). The target (no run off the track, no cone hit, 19 of 20 clean) is not met yet: the table says how
-//     far from it the family is.
+//   Formula Student family: the exit code agrees with the report on every track, at most 1 of 20 runs ends off the
+//     track and at least 14 are clean (before the footprint guard: 11-15 clean and 1-2 off in five runs of
+//     2026-12-21; with it, 17 of 20 clean, none off the track, no cone hit, 3 stopped inside). The target (no run off
+//     the track, no cone hit, 19 of 20 clean) is not met yet: the table says how far from it the family is.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -107,7 +107,8 @@ TEST(Generalisation, TwentyKartTracksInFastMode) {
 TEST(Generalisation, TwentyFormulaStudentTracksInFastMode) {
   if (kart::test::kart_bin().empty()) GTEST_SKIP() << "KART_BIN is not set";
   const Tally t = drive_family("generated-fs");
-  EXPECT_LE(t.off_track, 3) << "failed:" << t.failures;
+  EXPECT_LE(t.off_track, 1) << "failed:" << t.failures;
+  EXPECT_GE(t.clean, kTestSeeds - 6) << "failed:" << t.failures;
 }
 
 }  // namespace

@@ -23,8 +23,10 @@ enum class Addition : unsigned {
   dead_end_stop,      ///< planner: a controlled stop before a blocked path (a wall across, an upside-down U)
   grid_checks,        ///< planner: stop on a grid marked empty or degraded, mostly unknown, or with no boundary
   confirmed_corridor, ///< planner: never faster than stops short of where a boundary is not seen on both sides
+  footprint_guard,    ///< planner: the kart's body swept along the steering's arc; another angle, or a stop,
+                      ///< before it touches a cone
 };
-inline constexpr unsigned kAdditionCount = 12;
+inline constexpr unsigned kAdditionCount = 13;
 
 /// The switch's name on the command line (`dead-end-stop`).
 const char* name(Addition a);

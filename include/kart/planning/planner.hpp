@@ -84,6 +84,10 @@ struct PlanDiagnostics {
   double max_abs_path_curvature_1pm = 0.0;
   double confirmed_arc_m = 0.0;     ///< path arc up to the first station without a boundary on both sides
   bool corridor_confirmed = true;   ///< every station of the path had a boundary on both sides
+  bool guard_hit = false;           ///< the body would touch an obstacle along the pursuit's arc
+  bool guard_steered = false;       ///< the footprint guard chose another steering angle
+  double guard_free_m = 0.0;        ///< rear-axle travel before the body touches along the arc driven
+  std::uint64_t guard_steered_frames = 0;
 };
 
 struct PlanOutput {
@@ -131,6 +135,7 @@ class Planner {
   PlannerParams params_;
   VehicleParams vehicle_;
   control::SpeedPolicy speed_;
+  FootprintGuard guard_;
   ExpansionPath path_;
   std::vector<int> path_costs_;
   PlanOutput out_;

@@ -9,6 +9,7 @@
 #include "kart/control/speed_policy.hpp"
 #include "kart/planning/confirmed_corridor.hpp"
 #include "kart/planning/expansion_planner.hpp"
+#include "kart/planning/footprint_guard.hpp"
 
 namespace kart::planning {
 
@@ -55,6 +56,7 @@ struct PlannerParams {
   control::SpeedParams speed;
   SafetyParams safety;
   ConfirmParams confirm;  ///< speed from the confirmed corridor (method::Addition::confirmed_corridor)
+  FootprintGuardParams guard;  ///< the body along the steering's arc (method::Addition::footprint_guard)
   StartCell start_cell = StartCell::grid_centre;
   /// s. Oldest grid a command may come from: 2.5 LiDAR periods; beyond that the kart has moved 1.7 m at 6.85 m/s.
   double max_grid_age_s = 0.25;

@@ -412,6 +412,42 @@ TEST_F(PlannerTest, OutOfRangeCellsCountAsUnknown) {
   EXPECT_TRUE(o.stop);
 }
 
+// A cone on the straight, just right of where the kart drives: the pursuit's arc would put the body's right side
+// on it; the footprint guard steers to an arc the body passes on, and with the guard off the same frame drives
+// onto it.
+TEST_F(PlannerTest, TheFootprintGuardSteersTheBodyPastAConeThePursuitsArcWouldTouch) {
+  CostGrid g = straight;
+  testing::fill_box(g, 3.2, 3.6, -0.55, -0.15, 100);
+  auto run = [&](bool guard_on) {
+    PlannerParams p = params;
+    p.guard.enabled = guard_on;
+    Planner planner(p, vehicle);
+    EXPECT_GT(warm_up(planner, 3.0), 0);
+    const PlanOutput& o = frame(planner, g, 3.0);
+    EXPECT_FALSE(o.stop) << o.stop_detail.data();
+    if (guard_on) {
+      // Stops its body stop_margin_m short of where the arc touches, after the controller's response.
+      const double room = o.diag.guard_free_m - p.guard.stop_margin_m;
+      const double response = vehicle.speed_lag_s + vehicle.actuation_delay_s;
+      EXPECT_LE(o.speed_mps * response + o.speed_mps * o.speed_mps / (2.0 * p.speed.decel_mps2), room)
+          << "speed " << o.speed_mps << ", room " << room;
+    }
+    return std::make_pair(o.steering_rad, o.diag);
+  };
+  const FootprintGuard body(vehicle, params.guard);
+  const auto [off_steering, off_diag] = run(false);
+  const double horizon = std::max(off_diag.lookahead_m, params.guard.min_horizon_m);
+  ASSERT_LT(body.free_travel(g, off_steering, horizon), horizon) << "the scenario must put the cone on the arc";
+  const auto [on_steering, on_diag] = run(true);
+  EXPECT_TRUE(on_diag.guard_hit);
+  EXPECT_TRUE(on_diag.guard_steered);
+  EXPECT_GT(on_steering, off_steering);  // to the left, away from the cone
+  // More room on the arc driven than on the pursuit's, and the speed stops short of what is left in the way.
+  const double on_horizon = std::max(on_diag.lookahead_m, params.guard.min_horizon_m);
+  EXPECT_GT(body.free_travel(g, on_steering, on_horizon), body.free_travel(g, off_steering, on_horizon) + 0.3);
+  EXPECT_DOUBLE_EQ(on_diag.guard_free_m, body.free_travel(g, on_steering, on_horizon));
+}
+
 TEST_F(PlannerTest, SteadyStateStepDoesNotAllocate) {
   Planner p(params, vehicle);
   CostGrid curve = testing::arc_track(400, 400, testing::ArcTrack{8.0, 1.0, true});
