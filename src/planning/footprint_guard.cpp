@@ -54,9 +54,12 @@ double FootprintGuard::free_travel(const CostGrid& grid, double steering_rad, do
     for (std::size_t i = 0; i < n; ++i) {
       const double x = px + outline_x_[i] * c - outline_y_[i] * sn;
       const double y = py + outline_x_[i] * sn + outline_y_[i] * c;
-      if (x >= x_min_ && x <= x_max_ && std::fabs(y) <= half_width_) continue;  // under the body as it stands
       const int row = grid.row_of(x), col = grid.col_of(y);
       if (!grid.inside(row, col)) continue;
+      // A cell the body covers where it stands (its centre within half a cell of the body): the same cell, not a
+      // new one, however slightly the outline has turned.
+      const double cx = grid.cell_x_m(row), cy = grid.cell_y_m(col), half = 0.5 * grid.resolution_m;
+      if (cx >= x_min_ - half && cx <= x_max_ + half && std::fabs(cy) <= half_width_ + half) continue;
       if (grid.at(row, col) >= params_.obstacle_cost) return std::max(0.0, s - params_.step_m);
     }
   }

@@ -65,7 +65,9 @@ TEST(FootprintGuard, BlurUnderTheBodyFromAConeBesideItIsNoCollision) {
   CostGrid g = empty_grid();
   cone(g, 0.6, -0.85);  // beside the kart: its core reaches 0.05 m under the grown body
   const FootprintGuard guard(kart_vehicle(), guard_params());
-  EXPECT_DOUBLE_EQ(guard.free_travel(g, 0.0, 6.0), 6.0);  // straight on, the body slides past it
+  // Straight on, the body slides past it, also when the angle is not exactly 0 (the outline then leaves the
+  // body's rectangle by a hair, over the same cells).
+  for (double steer : {0.0, 1e-4, -1e-4, -1e-3}) EXPECT_DOUBLE_EQ(guard.free_travel(g, steer, 6.0), 6.0) << steer;
   // Turning right swings the body's right side onto it; turning left takes it away.
   EXPECT_LT(guard.free_travel(g, -0.3, 6.0), 1.0);
   EXPECT_DOUBLE_EQ(guard.free_travel(g, 0.3, 6.0), 6.0);
