@@ -77,13 +77,25 @@ void Planner::stop_output(StopReason reason, double measured_speed_mps, double d
   if (reason != StopReason::resuming && reason != StopReason::startup) last_stop_ = reason;
 }
 
+const PlanOutput& Planner::stop(StopReason reason, double measured_speed_mps, double decel_mps2) {
+  clear_frames_ = 0;
+  out_.diag.clear_frames = 0;
+  stop_output(reason, measured_speed_mps, decel_mps2);
+  return out_;
+}
+
+const PlanOutput& Planner::reject(StopReason reason, double measured_speed_mps) {
+  ++out_.diag.rejected_frames;
+  return stop(reason, measured_speed_mps);
+}
+
 bool Planner::validate_input(const CostGrid& grid, const VehicleStateInput& state, std::int64_t now_ns) {
   const std::uint64_t expected =
       (grid.rows > 0 && grid.cols > 0) ? std::uint64_t(grid.rows) * std::uint64_t(grid.cols) : 0;
   if (expected == 0 || expected != grid.cost.size()) {
     set_detail("grid %d x %d (rows x cols) does not match its %zu cells", grid.rows, grid.cols, grid.cost.size());
     KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "rejected grid seq %u: %s", grid.seq, out_.stop_detail.data());
-    stop_output(StopReason::grid_malformed, state.speed_mps);
+    reject(StopReason::grid_malformed, state.speed_mps);
     return false;
   }
   if (!std::isfinite(grid.resolution_m) || grid.resolution_m <= 0.0 || !std::isfinite(grid.origin_x_m) ||
@@ -91,7 +103,7 @@ bool Planner::validate_input(const CostGrid& grid, const VehicleStateInput& stat
     set_detail("grid resolution %g m / origin (%g, %g) m not finite and positive", grid.resolution_m,
                grid.origin_x_m, grid.origin_y_m);
     KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "rejected grid seq %u: %s", grid.seq, out_.stop_detail.data());
-    stop_output(StopReason::grid_malformed, state.speed_mps);
+    reject(StopReason::grid_malformed, state.speed_mps);
     return false;
   }
   const double grid_age_s = double(now_ns - grid.stamp_ns) / kNsPerS;
@@ -100,13 +112,13 @@ bool Planner::validate_input(const CostGrid& grid, const VehicleStateInput& stat
     set_detail("grid stamp %lld ns is %.3f s old (accepted: -%.3f .. %.3f s)", static_cast<long long>(grid.stamp_ns),
                grid_age_s, params_.max_clock_skew_s, params_.max_grid_age_s);
     KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "rejected grid seq %u: %s", grid.seq, out_.stop_detail.data());
-    stop_output(StopReason::grid_stale, state.speed_mps);
+    reject(StopReason::grid_stale, state.speed_mps);
     return false;
   }
   if (!std::isfinite(state.speed_mps) || !std::isfinite(state.steering_rad)) {
     set_detail("vehicle state speed %g m/s, steering %g rad not finite", state.speed_mps, state.steering_rad);
     KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "rejected frame: %s", out_.stop_detail.data());
-    stop_output(StopReason::state_invalid, std::numeric_limits<double>::quiet_NaN());
+    reject(StopReason::state_invalid, std::numeric_limits<double>::quiet_NaN());
     return false;
   }
   const double state_age_s = double(now_ns - state.stamp_ns) / kNsPerS;
@@ -114,7 +126,7 @@ bool Planner::validate_input(const CostGrid& grid, const VehicleStateInput& stat
     set_detail("vehicle state is %.3f s old (accepted: -%.3f .. %.3f s)", state_age_s, params_.max_clock_skew_s,
                params_.max_state_age_s);
     KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "rejected frame: %s", out_.stop_detail.data());
-    stop_output(StopReason::state_stale, state.speed_mps);
+    reject(StopReason::state_stale, state.speed_mps);
     return false;
   }
   return true;
@@ -168,7 +180,7 @@ void Planner::fill_path(const CostGrid& grid) {
   out_.has_path = !path_.cells.empty();
 }
 
-const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& state, std::int64_t now_ns) {
+void Planner::begin_frame(const CostGrid& grid) {
   PlanDiagnostics& d = out_.diag;
   ++d.frames;
   d.expansions = 0;
@@ -200,27 +212,20 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   path_costs_.clear();
   // Nothing below is derived from a rejected frame: the steering is held, the speed goes to zero.
   out_.steering_rad = last_steering_rad_;
+}
 
-  if (!validate_input(grid, state, now_ns)) {
-    ++d.rejected_frames;
-    clear_frames_ = 0;
-    d.clear_frames = 0;
-    return out_;
-  }
-  const double v_meas = std::max(0.0, state.speed_mps);
+bool Planner::find_start(const CostGrid& grid, double v_meas, Cell& start) {
+  start = params_.start_cell == StartCell::grid_centre ? Cell{grid.rows / 2, grid.cols / 2}
+                                                       : Cell{grid.row_of(0.0), grid.col_of(0.0)};
+  if (grid.inside(start.row, start.col)) return true;
+  set_detail("start cell (%d, %d) outside the %d x %d grid", start.row, start.col, grid.rows, grid.cols);
+  KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "rejected grid seq %u: %s", grid.seq, out_.stop_detail.data());
+  reject(StopReason::grid_malformed, v_meas);
+  return false;
+}
 
-  Cell start = params_.start_cell == StartCell::grid_centre ? Cell{grid.rows / 2, grid.cols / 2}
-                                                            : Cell{grid.row_of(0.0), grid.col_of(0.0)};
-  if (!grid.inside(start.row, start.col)) {
-    set_detail("start cell (%d, %d) outside the %d x %d grid", start.row, start.col, grid.rows, grid.cols);
-    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "rejected grid seq %u: %s", grid.seq, out_.stop_detail.data());
-    ++d.rejected_frames;
-    clear_frames_ = 0;
-    d.clear_frames = 0;
-    stop_output(StopReason::grid_malformed, v_meas);
-    return out_;
-  }
-
+void Planner::expand(const CostGrid& grid, Cell start) {
+  PlanDiagnostics& d = out_.diag;
   scan_forward_region(grid, start);
   if (d.out_of_range_cells > 0) {
     KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "grid seq %u: %d cells outside -1..100 ahead, treated as unknown",
@@ -233,56 +238,68 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   d.reached_grid_edge = path_.reached_grid_edge;
   d.ties_equal_deviation = path_.ties_equal_deviation;
   fill_path(grid);
+}
 
-  // Quality of the grid.
-  StopReason quality_stop = StopReason::none;
+// Quality of the grid.
+StopReason Planner::grid_quality(const CostGrid& grid) {
+  const PlanDiagnostics& d = out_.diag;
   if (grid.quality != GridQuality::ok && grid.quality != GridQuality::empty &&
       grid.quality != GridQuality::degraded) {
-    quality_stop = StopReason::grid_malformed;
     set_detail("grid seq %u has an unknown quality value %d", grid.seq, static_cast<int>(grid.quality));
-  } else if (!params_.safety.grid_checks) {
-    // The paper plans on whatever grid comes.
-  } else if (grid.quality == GridQuality::empty) {
-    quality_stop = StopReason::grid_empty;
+    return StopReason::grid_malformed;
+  }
+  if (!params_.safety.grid_checks) return StopReason::none;  // the paper plans on whatever grid comes
+  if (grid.quality == GridQuality::empty) {
     set_detail("grid seq %u has quality 'empty'", grid.seq);
-  } else if (grid.quality == GridQuality::degraded) {
-    quality_stop = StopReason::grid_degraded;
+    return StopReason::grid_empty;
+  }
+  if (grid.quality == GridQuality::degraded) {
     set_detail("grid seq %u has quality 'degraded'", grid.seq);
-  } else if (d.unknown_fraction > params_.safety.max_unknown_fraction) {
-    quality_stop = StopReason::grid_unknown;
+    return StopReason::grid_degraded;
+  }
+  if (d.unknown_fraction > params_.safety.max_unknown_fraction) {
     set_detail("%.0f %% of the forward region unknown (limit %.0f %%)", 100.0 * d.unknown_fraction,
                100.0 * params_.safety.max_unknown_fraction);
-  } else if (d.max_cost < params_.safety.min_boundary_cost) {
-    // A track is bounded by cones: a grid without any is a kart that has lost the track, not a free road.
-    quality_stop = StopReason::no_boundary;
-    set_detail("no track boundary in view (highest cost %d, needs %d)", d.max_cost, params_.safety.min_boundary_cost);
+    return StopReason::grid_unknown;
   }
+  if (d.max_cost < params_.safety.min_boundary_cost) {
+    // A track is bounded by cones: a grid without any is a kart that has lost the track, not a free road.
+    set_detail("no track boundary in view (highest cost %d, needs %d)", d.max_cost, params_.safety.min_boundary_cost);
+    return StopReason::no_boundary;
+  }
+  return StopReason::none;
+}
 
-  // Dead end: the first blocked cell on the path against the stopping distance.
-  const double decel = params_.speed.decel_mps2;
-  const double front_m = vehicle_.length_m - vehicle_.rear_overhang_m;
+// Dead end: the first blocked cell on the path against the stopping distance.
+Planner::Clearance Planner::check_clearance(double v_meas) {
+  PlanDiagnostics& d = out_.diag;
+  Clearance ahead;
+  ahead.front_m = vehicle_.length_m - vehicle_.rear_overhang_m;
   // The kart keeps its speed for the controller's response time before the deceleration bites.
-  const double response_s = vehicle_.speed_lag_s + vehicle_.actuation_delay_s;
-  d.stopping_distance_m =
-      v_meas * response_s + v_meas * v_meas / (2.0 * decel) + front_m + params_.safety.stop_margin_m;
-  std::size_t usable = out_.path_base.size();
+  ahead.response_s = vehicle_.speed_lag_s + vehicle_.actuation_delay_s;
+  d.stopping_distance_m = v_meas * ahead.response_s + v_meas * v_meas / (2.0 * params_.speed.decel_mps2) +
+                          ahead.front_m + params_.safety.stop_margin_m;
+  ahead.usable = out_.path_base.size();
   // Without the dead-end stop (the paper) nothing on the path counts as blocked: the kart drives on.
   for (std::size_t i = 0; params_.safety.dead_end_stop && i < path_costs_.size(); ++i) {
     if (path_costs_[i] >= params_.safety.blocked_cost_threshold) {
       d.blocked_index = static_cast<int>(i);
       d.blocked_arc_m = out_.path_arc_m[i];
-      usable = i;
+      ahead.usable = i;
       break;
     }
   }
-  const bool blocked = d.blocked_index >= 0;
-  const bool dead_end = blocked && d.blocked_arc_m <= d.stopping_distance_m;
-  const bool clear = quality_stop == StopReason::none &&
-                     (!blocked || d.blocked_arc_m > d.stopping_distance_m + params_.safety.resume_margin_m);
+  ahead.blocked = d.blocked_index >= 0;
+  ahead.dead_end = ahead.blocked && d.blocked_arc_m <= d.stopping_distance_m;
+  ahead.clear = !ahead.blocked || d.blocked_arc_m > d.stopping_distance_m + params_.safety.resume_margin_m;
+  return ahead;
+}
 
-  // Steering: pure pursuit on the path up to the first blocked cell (never towards a goal beyond a wall).
+GuardResult Planner::steer(const CostGrid& grid, const Clearance& ahead, double v_meas) {
+  PlanDiagnostics& d = out_.diag;
+  const std::size_t usable = ahead.usable;
   double steering = last_steering_rad_;
-  if (usable > 0 && quality_stop == StopReason::none) {
+  if (usable > 0) {
     const control::PursuitCommand pc =
         control::pure_pursuit(std::span<const control::PathPoint>(out_.path_base.data(), usable), v_meas,
                               params_.pure_pursuit, vehicle_.wheelbase_m, vehicle_.max_steering_rad);
@@ -292,19 +309,12 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
     d.curvature_1pm = pc.curvature_1pm;
     d.steering_saturated = pc.saturated;
   }
-
-  if (quality_stop != StopReason::none) {
-    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "stop: %s", out_.stop_detail.data());
-    clear_frames_ = 0;
-    d.clear_frames = 0;
-    stop_output(quality_stop, v_meas);
-    return out_;
-  }
   // The body along the steering's arc: where the pursuit's arc would take it onto a cone, the nearest angle that
   // does not, and a speed that stops short of what remains in the way (FootprintGuard).
   GuardResult guard;
   if (params_.guard.enabled && usable > 0) {
-    const double needed = v_meas * response_s + v_meas * v_meas / (2.0 * decel) + params_.guard.stop_margin_m;
+    const double needed = v_meas * ahead.response_s + v_meas * v_meas / (2.0 * params_.speed.decel_mps2) +
+                          params_.guard.stop_margin_m;
     guard = guard_.check(grid, steering, v_meas, d.lookahead_m, needed,
                          vehicle_.max_lat_accel_mps2 * params_.speed.lat_accel_margin);
     d.guard_hit = guard.hit;
@@ -318,40 +328,46 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   }
   out_.steering_rad = steering;
   last_steering_rad_ = steering;
-  if (dead_end) {
-    set_detail("path blocked (cost >= %d) %.2f m ahead, stopping distance %.2f m",
-               params_.safety.blocked_cost_threshold, d.blocked_arc_m, d.stopping_distance_m);
-    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "stop: %s", out_.stop_detail.data());
-    clear_frames_ = 0;
-    d.clear_frames = 0;
-    // Brakes for the room that is left (the front stop_margin_m short of the blocked cell, after the response).
-    const double room = d.blocked_arc_m - front_m - params_.safety.stop_margin_m - v_meas * response_s;
-    const double needed = room > 0.0 ? v_meas * v_meas / (2.0 * room) : vehicle_.max_decel_mps2;
-    stop_output(StopReason::dead_end, v_meas, std::max(needed, decel));
-    return out_;
-  }
-  if (stopped_) {
-    clear_frames_ = clear ? clear_frames_ + 1 : 0;
-    d.clear_frames = clear_frames_;
-    if (clear_frames_ < params_.safety.resume_clear_frames) {
-      const StopReason waiting = last_stop_ == StopReason::startup ? StopReason::startup : StopReason::resuming;
-      if (clear) {
-        set_detail("clear frame %d of %d after '%s'", clear_frames_, params_.safety.resume_clear_frames,
-                   to_string(last_stop_));
-      } else {
-        set_detail("not clear yet after '%s': blocked %.2f m ahead, needs more than %.2f m", to_string(last_stop_),
-                   d.blocked_arc_m, d.stopping_distance_m + params_.safety.resume_margin_m);
-      }
-      stop_output(waiting, v_meas);
-      return out_;
-    }
-    KART_LOG_INFO(kLog, "driving again after '%s' (%d clear frames)", to_string(last_stop_), clear_frames_);
-    stopped_ = false;
-  } else {
-    clear_frames_ = clear ? clear_frames_ + 1 : 0;
-    d.clear_frames = clear_frames_;
-  }
+  return guard;
+}
 
+const PlanOutput& Planner::stop_at_dead_end(const Clearance& ahead, double v_meas) {
+  const PlanDiagnostics& d = out_.diag;
+  set_detail("path blocked (cost >= %d) %.2f m ahead, stopping distance %.2f m", params_.safety.blocked_cost_threshold,
+             d.blocked_arc_m, d.stopping_distance_m);
+  KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "stop: %s", out_.stop_detail.data());
+  // Brakes for the room that is left (the front stop_margin_m short of the blocked cell, after the response).
+  const double room = d.blocked_arc_m - ahead.front_m - params_.safety.stop_margin_m - v_meas * ahead.response_s;
+  const double needed = room > 0.0 ? v_meas * v_meas / (2.0 * room) : vehicle_.max_decel_mps2;
+  return stop(StopReason::dead_end, v_meas, std::max(needed, params_.speed.decel_mps2));
+}
+
+bool Planner::resume(bool clear, double v_meas) {
+  PlanDiagnostics& d = out_.diag;
+  clear_frames_ = clear ? clear_frames_ + 1 : 0;
+  d.clear_frames = clear_frames_;
+  if (!stopped_) return true;
+  if (clear_frames_ < params_.safety.resume_clear_frames) {
+    const StopReason waiting = last_stop_ == StopReason::startup ? StopReason::startup : StopReason::resuming;
+    if (clear) {
+      set_detail("clear frame %d of %d after '%s'", clear_frames_, params_.safety.resume_clear_frames,
+                 to_string(last_stop_));
+    } else {
+      set_detail("not clear yet after '%s': blocked %.2f m ahead, needs more than %.2f m", to_string(last_stop_),
+                 d.blocked_arc_m, d.stopping_distance_m + params_.safety.resume_margin_m);
+    }
+    stop_output(waiting, v_meas);
+    return false;
+  }
+  KART_LOG_INFO(kLog, "driving again after '%s' (%d clear frames)", to_string(last_stop_), clear_frames_);
+  stopped_ = false;
+  return true;
+}
+
+const PlanOutput& Planner::drive(const CostGrid& grid, const Clearance& ahead, const GuardResult& guard,
+                                 double v_meas) {
+  PlanDiagnostics& d = out_.diag;
+  const std::size_t usable = ahead.usable;
   // Speed from the path up to the first blocked cell (what lies beyond a wall means nothing), with the stop
   // point the kart's front must stay short of.
   control::SpeedLimits limits;
@@ -363,16 +379,16 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   // controller's lag, and without the margin every frame of slowing for a wall ahead (the far side of a corner
   // whose continuation is not seen yet) ended just inside the stopping distance, in a dead-end stop and 0.3 s of
   // braking before it could drive again. Only a block that comes closer than planned stops it.
-  if (blocked)
+  if (ahead.blocked)
     limits.stop_by_arc_m =
-        d.blocked_arc_m - front_m - params_.safety.stop_margin_m - params_.safety.resume_margin_m;
+        d.blocked_arc_m - ahead.front_m - params_.safety.stop_margin_m - params_.safety.resume_margin_m;
   if (guard.hit)
     limits.stop_by_arc_m = std::min(limits.stop_by_arc_m, guard.free_m - params_.guard.stop_margin_m);
   // Fast mode never outruns what it sees: it can always stop its front short of the end of the seen path, by the
   // same rule as before a blocked cell, so a wall that comes into view at the horizon is no emergency.
   if (params_.speed.mode == control::SpeedMode::fast && params_.speed.brake_for_horizon && usable > 0)
     limits.stop_by_arc_m = std::min(limits.stop_by_arc_m,
-                                    out_.path_arc_m[usable - 1] - front_m - params_.safety.stop_margin_m);
+                                    out_.path_arc_m[usable - 1] - ahead.front_m - params_.safety.stop_margin_m);
   // Nor what it has not confirmed: it can stop short of the first point where one side shows no boundary.
   if (params_.confirm.enabled && usable > 0) {
     const ConfirmResult cr =
@@ -381,7 +397,8 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
     d.confirmed_arc_m = cr.confirmed_arc_m;
     d.corridor_confirmed = cr.all_confirmed;
     if (!cr.all_confirmed)
-      limits.stop_by_arc_m = std::min(limits.stop_by_arc_m, cr.confirmed_arc_m - front_m - params_.safety.stop_margin_m);
+      limits.stop_by_arc_m =
+          std::min(limits.stop_by_arc_m, cr.confirmed_arc_m - ahead.front_m - params_.safety.stop_margin_m);
   }
   const control::PathView view{std::span<const control::PathPoint>(out_.path_base.data(), usable),
                                std::span<const double>(out_.path_arc_m.data(), usable),
@@ -394,6 +411,31 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   out_.speed_mps = sc.speed_mps;
   out_.accel_mps2 = sc.accel_mps2;
   return out_;
+}
+
+const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& state, std::int64_t now_ns) {
+  begin_frame(grid);
+  // Input checks: a frame that fails one is answered with a stop, and nothing is derived from it.
+  if (!validate_input(grid, state, now_ns)) return out_;
+  const double v_meas = std::max(0.0, state.speed_mps);
+  Cell start;
+  if (!find_start(grid, v_meas, start)) return out_;
+
+  // The path, then what stops the kart: the quality of the grid, a blocked cell within the stopping distance (its
+  // diagnostics are filled on every well-formed grid, a quality stop too).
+  expand(grid, start);
+  const StopReason quality_stop = grid_quality(grid);
+  const Clearance ahead = check_clearance(v_meas);
+  if (quality_stop != StopReason::none) {
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "stop: %s", out_.stop_detail.data());
+    return stop(quality_stop, v_meas);
+  }
+  // Steering: pure pursuit on the path up to the first blocked cell (never towards a goal beyond a wall), and the
+  // kart's body along its arc.
+  const GuardResult guard = steer(grid, ahead, v_meas);
+  if (ahead.dead_end) return stop_at_dead_end(ahead, v_meas);
+  if (!resume(ahead.clear, v_meas)) return out_;
+  return drive(grid, ahead, guard, v_meas);
 }
 
 }  // namespace kart::planning

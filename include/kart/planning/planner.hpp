@@ -125,9 +125,38 @@ class Planner {
   const VehicleParams& vehicle() const { return vehicle_; }
 
  private:
+  // What lies ahead on the path against the stopping distance (the blocked cell itself is in the diagnostics).
+  struct Clearance {
+    double front_m = 0.0;     // rear axle to the kart's front
+    double response_s = 0.0;  // the speed controller's response time
+    std::size_t usable = 0;   // path points before the first blocked cell
+    bool blocked = false;     // a path cell at or above blocked_cost_threshold
+    bool dead_end = false;    // ... within the stopping distance
+    bool clear = false;       // no blocked cell within the stopping distance plus resume_margin_m
+  };
+
+  // The phases of step(), in order. Those that can end the frame answer with a stop and return false.
+  void begin_frame(const CostGrid& grid);
   bool validate_input(const CostGrid& grid, const VehicleStateInput& state, std::int64_t now_ns);
+  bool find_start(const CostGrid& grid, double v_meas, Cell& start);
+  void expand(const CostGrid& grid, Cell start);
+  // The reason the grid's quality stops the kart (the detail set), or none.
+  StopReason grid_quality(const CostGrid& grid);
+  Clearance check_clearance(double v_meas);
+  // Pure pursuit, then the footprint guard: the result goes to drive() for the speed.
+  GuardResult steer(const CostGrid& grid, const Clearance& ahead, double v_meas);
+  const PlanOutput& stop_at_dead_end(const Clearance& ahead, double v_meas);
+  // The resume rule: counts clear frames; a stopped kart waits (startup or resuming) until it has enough.
+  bool resume(bool clear, double v_meas);
+  const PlanOutput& drive(const CostGrid& grid, const Clearance& ahead, const GuardResult& guard, double v_meas);
+
   // A controlled stop at `decel_mps2` (the planning deceleration when <= 0), at most the vehicle's max_decel.
   void stop_output(StopReason reason, double measured_speed_mps, double decel_mps2 = 0.0);
+  // A stop that starts the count of clear frames afresh; returns the output. The caller logs it, so that each
+  // stop keeps a rate limiter of its own (KART_LOG_RATE_LIMITED has one per call site).
+  const PlanOutput& stop(StopReason reason, double measured_speed_mps, double decel_mps2 = 0.0);
+  // The same for a frame whose input cannot be used (counted as rejected).
+  const PlanOutput& reject(StopReason reason, double measured_speed_mps);
   void set_detail(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
   void scan_forward_region(const CostGrid& grid, Cell start);
   void fill_path(const CostGrid& grid);
