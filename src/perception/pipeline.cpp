@@ -377,6 +377,316 @@ struct Pipeline::Impl {
     stats.quality = GridQuality::empty;
     stats.reason = reason;
   }
+
+  // The stages of Pipeline::process, in order.
+
+  // The grid's and the obstacle cloud's header from the cloud.
+  void start_frame(const PointCloud& cloud, CostGrid& grid) {
+    grid.rows = rows;
+    grid.cols = cols;
+    grid.resolution_m = params.grid.resolution_m;
+    grid.origin_x_m = origin_x_m;
+    grid.origin_y_m = origin_y_m;
+    grid.stamp_ns = cloud.stamp_ns;
+    grid.seq = cloud.seq;
+    grid.cost.resize(static_cast<std::size_t>(rows) * cols);
+    non_ground.stamp_ns = cloud.stamp_ns;
+    non_ground.sensor_stamp_ns = cloud.sensor_stamp_ns;
+    non_ground.seq = cloud.seq;
+    non_ground.points.clear();
+  }
+
+  // A frame without a grid: all cells unknown, counted and logged. Returns false (the grid is not ok).
+  bool finish_bad(const PointCloud& cloud, CostGrid& grid, FrameStats& stats, std::int64_t t0, const char* reason) {
+    // The memory rides through a frame without a grid (in the zone of the last good one).
+    remembered.clear();
+    remembered_age.clear();
+    remembered_hits.clear();
+    for (std::size_t i = 0; i < carried.size(); ++i)
+      if (keeps(carried[i], carried_age[i], carried_hits[i])) {
+        remembered.push_back(carried[i]);
+        remembered_age.push_back(carried_age[i]);
+        remembered_hits.push_back(carried_hits[i]);
+      }
+    fill_empty(grid, stats, reason);
+    ++bad_frames;
+    stats.total_ns = clock::mono_ns() - t0;
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "cloud seq %u: empty cost grid: %s (%zu points in)",
+                          static_cast<unsigned>(cloud.seq), reason, stats.input_points);
+    return false;
+  }
+
+  // Crop: the points of a non-empty cloud (every stride-th of an oversized one) into base, without invalid points,
+  // the kart itself and, with the fast ground, what lies outside the region of interest. Returns how many are kept
+  // in `points` (with their index in the cloud in `source`).
+  std::size_t crop_points(const PointCloud& cloud_lidar, FrameStats& stats) {
+    const PerceptionParams& p = params;
+    const std::size_t n_in = cloud_lidar.points.size();
+    const std::size_t stride = n_in > p.max_input_points ? (n_in + p.max_input_points - 1) / p.max_input_points : 1;
+    stats.decimated = stride > 1;
+    const std::size_t n_max = (n_in + stride - 1) / stride;
+    if (points.size() < n_max) {
+      points.resize(n_max);
+      source.resize(n_max);
+    }
+    if (stats.decimated) labels.clear();
+    else labels.assign(n_in, PointLabel::invalid);
+
+    const bool crop = p.uses(method::Addition::fast_ground);
+    const float half_len = static_cast<float>(0.5 * p.grid.length_m);
+    const float half_wid = static_cast<float>(0.5 * p.grid.width_m);
+    const float lx = t_base_lidar.x(), ly = t_base_lidar.y();
+    const float z_min = static_cast<float>(p.roi.z_min_m), z_max = static_cast<float>(p.roi.z_max_m);
+    const float sx0 = static_cast<float>(p.roi.self_x_min_m), sx1 = static_cast<float>(p.roi.self_x_max_m);
+    const float sy = static_cast<float>(p.roi.self_y_half_m);
+    std::size_t n = 0, valid = 0;
+    float earliest_s = 0.f;
+    for (std::size_t i = 0; i < n_in; i += stride) {
+      const PointXYZIRT& q = cloud_lidar.points[i];
+      if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z) || (q.x == 0.f && q.y == 0.f && q.z == 0.f))
+        continue;
+      ++valid;
+      if (q.time < earliest_s) earliest_s = q.time;
+      const Eigen::Vector3f pb = R_base_lidar * Eigen::Vector3f(q.x, q.y, q.z) + t_base_lidar;
+      const bool on_kart = pb.x() >= sx0 && pb.x() <= sx1 && std::abs(pb.y()) <= sy && pb.z() <= z_max;
+      const bool outside = crop && (std::abs(pb.x() - lx) > half_len || std::abs(pb.y() - ly) > half_wid ||
+                                    pb.z() < z_min || pb.z() > z_max);
+      if (on_kart || outside) {
+        if (!stats.decimated) labels[i] = PointLabel::cropped;
+        continue;
+      }
+      points[n] = pb;
+      source[n] = static_cast<std::uint32_t>(i);
+      ++n;
+    }
+    stats.valid_points = valid;
+    stats.cropped_points = n;
+    // The span of a whole revolution's point times is the sensor's period (on its own clock, so also in lockstep).
+    if (-earliest_s > 0.02f && -earliest_s < 0.5f) scan_period_s = -earliest_s;
+    return n;
+  }
+
+  // Ground: this frame's plane, or when none is found the previous one (for kPlaneFallbackFrames) or the nominal
+  // z_base = 0. Returns false when the ground gave a new mount instead: the frame is to be processed again.
+  bool fit_ground(const PointCloud& cloud_lidar, std::size_t n, detail::GroundFit& fit, FrameStats& stats) {
+    const PerceptionParams& p = params;
+    const bool paper = !p.uses(method::Addition::fast_ground);  // PCL's RANSAC on the whole cloud, as the paper
+    if (paper) fit = pcl_ground.fit(points.data(), n, inlier_mask);
+    else fit = fast_ground.fit(points.data(), n);
+    if (fit.found && std::abs(fit.plane.w()) > p.ground.max_height_error_m) fit.found = false;
+    frames_without_ground = fit.found ? 0 : frames_without_ground + 1;
+    if (!fit.found && !paper && p.ground.find_mount_after_frames > 0 &&
+        frames_without_ground >= p.ground.find_mount_after_frames) {
+      frames_without_ground = 0;  // found or not, the next search waits as long again
+      if (find_mount(cloud_lidar)) return false;
+    }
+    if (fit.found && !paper) watch_tilt(fit.plane);
+    if (fit.found) {
+      last_plane = fit.plane;
+      frames_since_plane = 0;
+    } else {
+      if (++frames_since_plane > kPlaneFallbackFrames) last_plane = Eigen::Vector4f(0.f, 0.f, 1.f, 0.f);
+      fit.plane = last_plane;
+      if (paper) std::fill(inlier_mask.begin(), inlier_mask.end(), std::uint8_t{0});
+    }
+    const Eigen::Vector4f& plane = fit.plane;
+    stats.plane_found = fit.found;
+    stats.mount_from_ground = mount_from_ground;
+    stats.plane_from_previous = fit.from_previous;
+    stats.plane_base = plane.cast<double>();
+    stats.lidar_height_m = plane.head<3>().cast<double>().dot(t_base_lidar.cast<double>()) + plane.w();
+    stats.plane_tilt_rad = std::acos(std::clamp(static_cast<double>(plane.z()), -1.0, 1.0));
+    return true;
+  }
+
+  // Every kept point's class by its height above the ground (the plane, with the local ground's corrections).
+  void classify_points(const PointCloud& cloud_lidar, std::size_t n, const detail::GroundFit& fit, FrameStats& stats) {
+    const PerceptionParams& p = params;
+    const bool paper = !p.uses(method::Addition::fast_ground);
+    const Eigen::Vector4f plane = fit.plane;
+    const float thr = static_cast<float>(p.ground.distance_threshold_m);
+    const float h_max = static_cast<float>(p.grid.max_obstacle_height_m);
+    if (cls.size() < n) cls.resize(n);
+    if (heights.size() < n) heights.resize(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      const Eigen::Vector3f& q = points[j];
+      heights[j] = plane.x() * q.x() + plane.y() * q.y() + plane.z() * q.z() + plane.w();
+    }
+    // The local ground where one plane does not hold it (fast path, with a plane found this frame).
+    const bool local = !paper && fit.found && p.ground.local.enabled;
+    // The ground under the kart: the base frame's z = 0, as a height above the frame's plane.
+    const Eigen::Vector3f under_kart(plane.w(), plane.x(), plane.y());
+    if (local) local_ground.fit(points.data(), heights.data(), n, t_base_lidar.head<2>(), thr, &under_kart);
+    stats.local_ground_bins = local ? local_ground.fitted_bins() : 0;
+    std::size_t n_ground = 0, n_obstacle = 0;
+    for (std::size_t j = 0; j < n; ++j) {
+      const Eigen::Vector3f& q = points[j];
+      const float h = local ? heights[j] - local_ground.correction(j, q) : heights[j];
+      Cls c;
+      const bool is_ground = paper && fit.found ? inlier_mask[j] != 0 : std::abs(h) <= thr;
+      if (is_ground) c = Cls::ground;
+      else if (h > h_max) c = Cls::above;
+      else if (h > thr) c = Cls::obstacle;
+      else c = h < 0.f ? Cls::below : Cls::obstacle;  // paper path: a non-inlier within the band above the plane
+      cls[j] = c;
+      n_ground += c == Cls::ground;
+      n_obstacle += c == Cls::obstacle;
+    }
+    // Rain and dust: an obstacle return with no obstacle return next to it along its ring is dropped.
+    if (!paper && p.isolation.enabled && n_obstacle > 0) {
+      stats.isolated_points = drop_isolated(cloud_lidar, n);
+      n_obstacle -= stats.isolated_points;
+    }
+    stats.ground_points = n_ground;
+    stats.obstacle_points = n_obstacle;
+  }
+
+  // Marks the obstacle returns without a neighbour as isolated (RoiParams isolation); returns how many.
+  std::size_t drop_isolated(const PointCloud& cloud_lidar, std::size_t n) {
+    const PerceptionParams& p = params;
+    auto& order = obstacle_order;
+    order.clear();
+    for (std::size_t j = 0; j < n; ++j)
+      if (cls[j] == Cls::obstacle) order.push_back(static_cast<std::uint32_t>(j));
+    const auto& src = cloud_lidar.points;
+    std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+      const PointXYZIRT& pa = src[source[a]];
+      const PointXYZIRT& pb = src[source[b]];
+      return pa.ring != pb.ring ? pa.ring < pb.ring : pa.time < pb.time;
+    });
+    // The firing order is the points' time along each ring: a cloud without per-point times (a file from another
+    // source) cannot say which returns are neighbours, and keeps them all.
+    const float t_first = src[source[order.front()]].time;
+    bool timed = false;
+    for (std::uint32_t j : order) timed = timed || src[source[j]].time != t_first;
+    if (!timed) order.clear();
+    const float base = static_cast<float>(p.isolation.base_m), per = static_cast<float>(p.isolation.per_m);
+    const Eigen::Vector3f lidar = t_base_lidar;
+    const float both_r2 = static_cast<float>(p.isolation.both_within_m * p.isolation.both_within_m);
+    // The obstacle returns by cell of 0.25 m, for the search across rings.
+    constexpr float kCell = 0.25f;
+    auto cell_key = [&](const Eigen::Vector3f& q) {
+      const auto cx = static_cast<std::int64_t>(std::floor(q.x() / kCell)) & 0xFFFFF;
+      const auto cy = static_cast<std::int64_t>(std::floor(q.y() / kCell)) & 0xFFFFF;
+      return static_cast<std::uint64_t>((cx << 20) | cy);
+    };
+    auto& by_cell = obstacle_cells;
+    by_cell.clear();
+    for (std::uint32_t j : order) by_cell.emplace_back(cell_key(points[j]), j);
+    std::sort(by_cell.begin(), by_cell.end());
+    auto supported_across_rings = [&](std::uint32_t a) {
+      const Eigen::Vector3f& q = points[a];
+      const int ring = src[source[a]].ring;
+      const float lim = static_cast<float>(p.isolation.base_m + p.isolation.per_m * (q - t_base_lidar).norm());
+      for (int dx = -1; dx <= 1; ++dx) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          const std::uint64_t key = cell_key(q + Eigen::Vector3f(dx * kCell, dy * kCell, 0.f));
+          auto it = std::lower_bound(by_cell.begin(), by_cell.end(), std::make_pair(key, std::uint32_t{0}));
+          for (; it != by_cell.end() && it->first == key; ++it) {
+            const std::uint32_t b = it->second;
+            if (std::abs(static_cast<int>(src[source[b]].ring) - ring) != 1) continue;
+            if ((points[b].head<2>() - q.head<2>()).squaredNorm() <= lim * lim) return true;
+          }
+        }
+      }
+      return false;
+    };
+    auto close = [&](std::uint32_t a, std::uint32_t b) {
+      if (src[source[a]].ring != src[source[b]].ring) return false;
+      const float r = (points[a] - lidar).norm();
+      const float lim = base + per * r;
+      return (points[a] - points[b]).squaredNorm() <= lim * lim;
+    };
+    // Runs of neighbouring returns along each ring: near the LiDAR an object puts many returns side by side and
+    // a run needs three (two particles side by side are not rare enough), further out two.
+    std::size_t isolated = 0;
+    for (std::size_t k0 = 0; k0 < order.size();) {
+      std::size_t k1 = k0 + 1;
+      while (k1 < order.size() && close(order[k1 - 1], order[k1])) ++k1;
+      const bool near = (points[order[k0]] - lidar).squaredNorm() < both_r2;
+      if (k1 - k0 < (near ? 3u : 2u)) {
+        // Beyond the near zone a lone return is kept where the ring above or below has one at the same place (a
+        // small cone far off, hit once by each of two rings).
+        bool supported = false;
+        for (std::size_t k = k0; k < k1 && !near && !supported; ++k) supported = supported_across_rings(order[k]);
+        if (!supported) {
+          for (std::size_t k = k0; k < k1; ++k) cls[order[k]] = Cls::isolated;
+          isolated += k1 - k0;
+        }
+      }
+      k0 = k1;
+    }
+    return isolated;
+  }
+
+  // Flatten: the labels of the input points, and the obstacle points into the occupancy grid and the obstacle
+  // cloud.
+  void flatten(const PointCloud& cloud_lidar, std::size_t n, bool decimated) {
+    std::fill(occupancy.begin(), occupancy.end(), std::uint8_t{0});
+    occupied.clear();
+    const double inv_res = 1.0 / params.grid.resolution_m;
+    for (std::size_t j = 0; j < n; ++j) {
+      const Cls c = cls[j];
+      const std::uint32_t i = source[j];
+      if (!decimated) {
+        labels[i] = c == Cls::ground     ? PointLabel::ground
+                    : c == Cls::obstacle ? PointLabel::obstacle
+                    : c == Cls::below    ? PointLabel::below_ground
+                    : c == Cls::isolated ? PointLabel::isolated
+                                         : PointLabel::above_band;
+      }
+      if (c != Cls::obstacle) continue;
+      const Eigen::Vector3f& q = points[j];
+      const int row = static_cast<int>(std::floor((q.x() - origin_x_m) * inv_res));
+      const int col = static_cast<int>(std::floor((origin_y_m - q.y()) * inv_res));
+      if (row >= 0 && row < rows && col >= 0 && col < cols) {
+        const std::size_t cell = static_cast<std::size_t>(row) * cols + col;
+        if (!occupancy[cell]) occupied.push_back(static_cast<std::uint32_t>(cell));
+        occupancy[cell] = 1;
+      }
+      PointXYZIRT out = cloud_lidar.points[i];
+      out.x = q.x();
+      out.y = q.y();
+      out.z = q.z();
+      non_ground.points.push_back(out);
+    }
+  }
+
+  // Blur: the occupancy into the cost grid.
+  void run_blur(CostGrid& grid, FrameStats& stats) {
+    detail::BlurResult br;
+    detail::BlurSwitches switches;
+    switches.tuned = params.uses(method::Addition::tuned_blur);
+    switches.normalise = params.uses(method::Addition::cone_normalise);
+    switches.links = params.uses(method::Addition::cone_links);
+    switches.valley = params.uses(method::Addition::valley);
+    blur.run(occupancy.data(), occupied, switches, grid.cost.data(), br);
+    stats.sigma_along_m = br.sigma_along_m;
+    stats.sigma_across_m = br.sigma_across_m;
+    stats.track_width_m = br.track_width_m;
+    stats.cone_spacing_m = br.cone_spacing_m;
+    stats.cone_links = br.cone_links;
+    stats.blur_measured = br.measured;
+  }
+
+  // The grid's quality: degraded (counted and logged) when the plane was assumed or the cloud decimated, which
+  // then names the reason; else ok. Returns whether it is ok.
+  bool finish_frame(const PointCloud& cloud_lidar, CostGrid& grid, FrameStats& stats) {
+    if (stats.plane_found && !stats.decimated) {
+      grid.quality = GridQuality::ok;
+      stats.quality = GridQuality::ok;
+      return true;
+    }
+    const char* reason = stats.decimated ? "cloud larger than max_input_points: decimated"
+                                         : "no ground plane found: obstacles are heights above an assumed plane";
+    grid.quality = GridQuality::degraded;
+    stats.quality = GridQuality::degraded;
+    stats.reason = reason;
+    ++bad_frames;
+    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "cloud seq %u: degraded cost grid: %s (%zu points in, %zu valid)",
+                          static_cast<unsigned>(cloud_lidar.seq), reason, stats.input_points, stats.valid_points);
+    return false;
+  }
 };
 
 Pipeline::Pipeline(const PerceptionParams& params, const Eigen::Isometry3d& T_base_lidar) {
@@ -413,306 +723,46 @@ bool Pipeline::process(const PointCloud& cloud_lidar, CostGrid& grid, FrameStats
 
 bool Pipeline::process(const PointCloud& cloud_lidar, const Odometry& odometry, CostGrid& grid, FrameStats& stats) {
   Impl& m = *impl_;
-  const PerceptionParams& p = m.params;
   const std::int64_t t0 = clock::mono_ns();
   stats = FrameStats{};
-
-  grid.rows = m.rows;
-  grid.cols = m.cols;
-  grid.resolution_m = p.grid.resolution_m;
-  grid.origin_x_m = m.origin_x_m;
-  grid.origin_y_m = m.origin_y_m;
-  grid.stamp_ns = cloud_lidar.stamp_ns;
-  grid.seq = cloud_lidar.seq;
-  grid.cost.resize(static_cast<std::size_t>(m.rows) * m.cols);
-  m.non_ground.stamp_ns = cloud_lidar.stamp_ns;
-  m.non_ground.sensor_stamp_ns = cloud_lidar.sensor_stamp_ns;
-  m.non_ground.seq = cloud_lidar.seq;
-  m.non_ground.points.clear();
-
+  m.start_frame(cloud_lidar, grid);
   m.carry(odometry, cloud_lidar.seq, stats);
-  auto finish_bad = [&](const char* reason) {
-    // The memory rides through a frame without a grid (in the zone of the last good one).
-    m.remembered.clear();
-    m.remembered_age.clear();
-    m.remembered_hits.clear();
-    for (std::size_t i = 0; i < m.carried.size(); ++i)
-      if (m.keeps(m.carried[i], m.carried_age[i], m.carried_hits[i])) {
-        m.remembered.push_back(m.carried[i]);
-        m.remembered_age.push_back(m.carried_age[i]);
-        m.remembered_hits.push_back(m.carried_hits[i]);
-      }
-    m.fill_empty(grid, stats, reason);
-    ++m.bad_frames;
-    stats.total_ns = clock::mono_ns() - t0;
-    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "cloud seq %u: empty cost grid: %s (%zu points in)",
-                          static_cast<unsigned>(cloud_lidar.seq), reason, stats.input_points);
-    return false;
-  };
 
   // --- crop: to base, drop invalid points, the kart itself and everything outside the region of interest ---
-  const std::size_t n_in = cloud_lidar.points.size();
-  stats.input_points = n_in;
-  if (n_in == 0) {
+  stats.input_points = cloud_lidar.points.size();
+  if (stats.input_points == 0) {
     m.labels.clear();
-    return finish_bad("empty cloud");
+    return m.finish_bad(cloud_lidar, grid, stats, t0, "empty cloud");
   }
-  const std::size_t stride = n_in > p.max_input_points ? (n_in + p.max_input_points - 1) / p.max_input_points : 1;
-  stats.decimated = stride > 1;
-  const std::size_t n_max = (n_in + stride - 1) / stride;
-  if (m.points.size() < n_max) {
-    m.points.resize(n_max);
-    m.source.resize(n_max);
-  }
-  if (stats.decimated) m.labels.clear();
-  else m.labels.assign(n_in, PointLabel::invalid);
-
-  const bool fast_ground = p.uses(method::Addition::fast_ground);
-  const bool crop = fast_ground;
-  const float half_len = static_cast<float>(0.5 * p.grid.length_m), half_wid = static_cast<float>(0.5 * p.grid.width_m);
-  const float lx = m.t_base_lidar.x(), ly = m.t_base_lidar.y();
-  const float z_min = static_cast<float>(p.roi.z_min_m), z_max = static_cast<float>(p.roi.z_max_m);
-  const float sx0 = static_cast<float>(p.roi.self_x_min_m), sx1 = static_cast<float>(p.roi.self_x_max_m);
-  const float sy = static_cast<float>(p.roi.self_y_half_m);
-  std::size_t n = 0, valid = 0;
-  float earliest_s = 0.f;
-  for (std::size_t i = 0; i < n_in; i += stride) {
-    const PointXYZIRT& q = cloud_lidar.points[i];
-    if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z) || (q.x == 0.f && q.y == 0.f && q.z == 0.f))
-      continue;
-    ++valid;
-    if (q.time < earliest_s) earliest_s = q.time;
-    const Eigen::Vector3f pb = m.R_base_lidar * Eigen::Vector3f(q.x, q.y, q.z) + m.t_base_lidar;
-    const bool on_kart = pb.x() >= sx0 && pb.x() <= sx1 && std::abs(pb.y()) <= sy && pb.z() <= z_max;
-    const bool outside = crop && (std::abs(pb.x() - lx) > half_len || std::abs(pb.y() - ly) > half_wid ||
-                                  pb.z() < z_min || pb.z() > z_max);
-    if (on_kart || outside) {
-      if (!stats.decimated) m.labels[i] = PointLabel::cropped;
-      continue;
-    }
-    m.points[n] = pb;
-    m.source[n] = static_cast<std::uint32_t>(i);
-    ++n;
-  }
-  stats.valid_points = valid;
-  stats.cropped_points = n;
-  // The span of a whole revolution's point times is the sensor's period (on its own clock, so also in lockstep).
-  if (-earliest_s > 0.02f && -earliest_s < 0.5f) m.scan_period_s = -earliest_s;
+  const std::size_t n = m.crop_points(cloud_lidar, stats);
   const std::int64_t t1 = clock::mono_ns();
   stats.crop_ns = t1 - t0;
-  if (valid == 0) return finish_bad("no valid points (all non-finite or zero)");
-  if (n < p.min_points) return finish_bad("too few points in the region of interest");
+  if (stats.valid_points == 0)
+    return m.finish_bad(cloud_lidar, grid, stats, t0, "no valid points (all non-finite or zero)");
+  if (n < m.params.min_points)
+    return m.finish_bad(cloud_lidar, grid, stats, t0, "too few points in the region of interest");
 
   // --- ground: fit the plane, classify every point by its height above it ---
   detail::GroundFit fit;
-  const bool paper = !fast_ground;  // PCL's RANSAC on the whole cloud, as the paper
-  if (paper) fit = m.pcl_ground.fit(m.points.data(), n, m.inlier_mask);
-  else fit = m.fast_ground.fit(m.points.data(), n);
-  const char* reason = "";
-  bool degraded = false;
-  if (fit.found && std::abs(fit.plane.w()) > p.ground.max_height_error_m) fit.found = false;
-  m.frames_without_ground = fit.found ? 0 : m.frames_without_ground + 1;
-  if (!fit.found && !paper && p.ground.find_mount_after_frames > 0 &&
-      m.frames_without_ground >= p.ground.find_mount_after_frames) {
-    m.frames_without_ground = 0;  // found or not, the next search waits as long again
-    if (m.find_mount(cloud_lidar)) return process(cloud_lidar, odometry, grid, stats);  // this frame, new mount
-  }
-  if (fit.found && !paper) m.watch_tilt(fit.plane);
-  if (fit.found) {
-    m.last_plane = fit.plane;
-    m.frames_since_plane = 0;
-  } else {
-    degraded = true;
-    reason = "no ground plane found: obstacles are heights above an assumed plane";
-    if (++m.frames_since_plane > kPlaneFallbackFrames) m.last_plane = Eigen::Vector4f(0.f, 0.f, 1.f, 0.f);
-    fit.plane = m.last_plane;
-    if (paper) std::fill(m.inlier_mask.begin(), m.inlier_mask.end(), std::uint8_t{0});
-  }
-  if (stats.decimated) {
-    degraded = true;
-    reason = "cloud larger than max_input_points: decimated";
-  }
-  const Eigen::Vector4f plane = fit.plane;
-  const float thr = static_cast<float>(p.ground.distance_threshold_m);
-  const float h_max = static_cast<float>(p.grid.max_obstacle_height_m);
-  if (m.cls.size() < n) m.cls.resize(n);
-  if (m.heights.size() < n) m.heights.resize(n);
-  for (std::size_t j = 0; j < n; ++j) {
-    const Eigen::Vector3f& q = m.points[j];
-    m.heights[j] = plane.x() * q.x() + plane.y() * q.y() + plane.z() * q.z() + plane.w();
-  }
-  // The local ground where one plane does not hold it (fast path, with a plane found this frame).
-  const bool local = !paper && fit.found && p.ground.local.enabled;
-  // The ground under the kart: the base frame's z = 0, as a height above the frame's plane.
-  const Eigen::Vector3f under_kart(plane.w(), plane.x(), plane.y());
-  if (local) m.local_ground.fit(m.points.data(), m.heights.data(), n, m.t_base_lidar.head<2>(), thr, &under_kart);
-  stats.local_ground_bins = local ? m.local_ground.fitted_bins() : 0;
-  std::size_t n_ground = 0, n_obstacle = 0;
-  for (std::size_t j = 0; j < n; ++j) {
-    const Eigen::Vector3f& q = m.points[j];
-    const float h = local ? m.heights[j] - m.local_ground.correction(j, q) : m.heights[j];
-    Cls c;
-    const bool is_ground = paper && fit.found ? m.inlier_mask[j] != 0 : std::abs(h) <= thr;
-    if (is_ground) c = Cls::ground;
-    else if (h > h_max) c = Cls::above;
-    else if (h > thr) c = Cls::obstacle;
-    else c = h < 0.f ? Cls::below : Cls::obstacle;  // paper path: a non-inlier within the band above the plane
-    m.cls[j] = c;
-    n_ground += c == Cls::ground;
-    n_obstacle += c == Cls::obstacle;
-  }
-  // Rain and dust: an obstacle return with no obstacle return next to it along its ring is dropped.
-  if (!paper && p.isolation.enabled && n_obstacle > 0) {
-    auto& order = m.obstacle_order;
-    order.clear();
-    for (std::size_t j = 0; j < n; ++j)
-      if (m.cls[j] == Cls::obstacle) order.push_back(static_cast<std::uint32_t>(j));
-    const auto& src = cloud_lidar.points;
-    std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-      const PointXYZIRT& pa = src[m.source[a]];
-      const PointXYZIRT& pb = src[m.source[b]];
-      return pa.ring != pb.ring ? pa.ring < pb.ring : pa.time < pb.time;
-    });
-    // The firing order is the points' time along each ring: a cloud without per-point times (a file from another
-    // source) cannot say which returns are neighbours, and keeps them all.
-    const float t_first = src[m.source[order.front()]].time;
-    bool timed = false;
-    for (std::uint32_t j : order) timed = timed || src[m.source[j]].time != t_first;
-    if (!timed) order.clear();
-    const float base = static_cast<float>(p.isolation.base_m), per = static_cast<float>(p.isolation.per_m);
-    const Eigen::Vector3f lidar = m.t_base_lidar;
-    const float both_r2 = static_cast<float>(p.isolation.both_within_m * p.isolation.both_within_m);
-    // The obstacle returns by cell of 0.25 m, for the search across rings.
-    constexpr float kCell = 0.25f;
-    auto cell_key = [&](const Eigen::Vector3f& q) {
-      const auto cx = static_cast<std::int64_t>(std::floor(q.x() / kCell)) & 0xFFFFF;
-      const auto cy = static_cast<std::int64_t>(std::floor(q.y() / kCell)) & 0xFFFFF;
-      return static_cast<std::uint64_t>((cx << 20) | cy);
-    };
-    auto& by_cell = m.obstacle_cells;
-    by_cell.clear();
-    for (std::uint32_t j : order) by_cell.emplace_back(cell_key(m.points[j]), j);
-    std::sort(by_cell.begin(), by_cell.end());
-    auto supported_across_rings = [&](std::uint32_t a) {
-      const Eigen::Vector3f& q = m.points[a];
-      const int ring = src[m.source[a]].ring;
-      const float lim = static_cast<float>(p.isolation.base_m + p.isolation.per_m * (q - m.t_base_lidar).norm());
-      for (int dx = -1; dx <= 1; ++dx) {
-        for (int dy = -1; dy <= 1; ++dy) {
-          const std::uint64_t key = cell_key(q + Eigen::Vector3f(dx * kCell, dy * kCell, 0.f));
-          auto it = std::lower_bound(by_cell.begin(), by_cell.end(), std::make_pair(key, std::uint32_t{0}));
-          for (; it != by_cell.end() && it->first == key; ++it) {
-            const std::uint32_t b = it->second;
-            if (std::abs(static_cast<int>(src[m.source[b]].ring) - ring) != 1) continue;
-            if ((m.points[b].head<2>() - q.head<2>()).squaredNorm() <= lim * lim) return true;
-          }
-        }
-      }
-      return false;
-    };
-    auto close = [&](std::uint32_t a, std::uint32_t b) {
-      if (src[m.source[a]].ring != src[m.source[b]].ring) return false;
-      const float r = (m.points[a] - lidar).norm();
-      const float lim = base + per * r;
-      return (m.points[a] - m.points[b]).squaredNorm() <= lim * lim;
-    };
-    // Runs of neighbouring returns along each ring: near the LiDAR an object puts many returns side by side and
-    // a run needs three (two particles side by side are not rare enough), further out two.
-    std::size_t isolated = 0;
-    for (std::size_t k0 = 0; k0 < order.size();) {
-      std::size_t k1 = k0 + 1;
-      while (k1 < order.size() && close(order[k1 - 1], order[k1])) ++k1;
-      const bool near = (m.points[order[k0]] - lidar).squaredNorm() < both_r2;
-      if (k1 - k0 < (near ? 3u : 2u)) {
-        // Beyond the near zone a lone return is kept where the ring above or below has one at the same place (a
-        // small cone far off, hit once by each of two rings).
-        bool supported = false;
-        for (std::size_t k = k0; k < k1 && !near && !supported; ++k) supported = supported_across_rings(order[k]);
-        if (!supported) {
-          for (std::size_t k = k0; k < k1; ++k) m.cls[order[k]] = Cls::isolated;
-          isolated += k1 - k0;
-        }
-      }
-      k0 = k1;
-    }
-    n_obstacle -= isolated;
-    stats.isolated_points = isolated;
-  }
-  stats.ground_points = n_ground;
-  stats.obstacle_points = n_obstacle;
-  stats.plane_found = fit.found;
-  stats.mount_from_ground = m.mount_from_ground;
-  stats.plane_from_previous = fit.from_previous;
-  stats.plane_base = plane.cast<double>();
-  stats.lidar_height_m = plane.head<3>().cast<double>().dot(m.t_base_lidar.cast<double>()) + plane.w();
-  stats.plane_tilt_rad = std::acos(std::clamp(static_cast<double>(plane.z()), -1.0, 1.0));
+  // The ground gave a new mount instead: this frame again, with it.
+  if (!m.fit_ground(cloud_lidar, n, fit, stats)) return process(cloud_lidar, odometry, grid, stats);
+  m.classify_points(cloud_lidar, n, fit, stats);
   const std::int64_t t2 = clock::mono_ns();
   stats.ground_ns = t2 - t1;
 
-  // --- flatten: obstacle points into the occupancy grid ---
-  std::fill(m.occupancy.begin(), m.occupancy.end(), std::uint8_t{0});
-  m.occupied.clear();
-  const double inv_res = 1.0 / p.grid.resolution_m;
-  for (std::size_t j = 0; j < n; ++j) {
-    const Cls c = m.cls[j];
-    const std::uint32_t i = m.source[j];
-    if (!stats.decimated) {
-      m.labels[i] = c == Cls::ground     ? PointLabel::ground
-                    : c == Cls::obstacle ? PointLabel::obstacle
-                    : c == Cls::below    ? PointLabel::below_ground
-                    : c == Cls::isolated ? PointLabel::isolated
-                                         : PointLabel::above_band;
-    }
-    if (c != Cls::obstacle) continue;
-    const Eigen::Vector3f& q = m.points[j];
-    const int row = static_cast<int>(std::floor((q.x() - m.origin_x_m) * inv_res));
-    const int col = static_cast<int>(std::floor((m.origin_y_m - q.y()) * inv_res));
-    if (row >= 0 && row < m.rows && col >= 0 && col < m.cols) {
-      const std::size_t cell = static_cast<std::size_t>(row) * m.cols + col;
-      if (!m.occupancy[cell]) m.occupied.push_back(static_cast<std::uint32_t>(cell));
-      m.occupancy[cell] = 1;
-    }
-    PointXYZIRT out = cloud_lidar.points[i];
-    out.x = q.x();
-    out.y = q.y();
-    out.z = q.z();
-    m.non_ground.points.push_back(out);
-  }
+  // --- flatten: obstacle points into the occupancy grid, then the memory of earlier frames ---
+  m.flatten(cloud_lidar, n, stats.decimated);
   m.register_memory(stats.lidar_height_m, stats);
   m.merge(stats.lidar_height_m, stats);
   const std::int64_t t3 = clock::mono_ns();
   stats.flatten_ns = t3 - t2;
 
   // --- blur: the cost grid ---
-  detail::BlurResult br;
-  detail::BlurSwitches switches;
-  switches.tuned = p.uses(method::Addition::tuned_blur);
-  switches.normalise = p.uses(method::Addition::cone_normalise);
-  switches.links = p.uses(method::Addition::cone_links);
-  switches.valley = p.uses(method::Addition::valley);
-  m.blur.run(m.occupancy.data(), m.occupied, switches, grid.cost.data(), br);
-  stats.sigma_along_m = br.sigma_along_m;
-  stats.sigma_across_m = br.sigma_across_m;
-  stats.track_width_m = br.track_width_m;
-  stats.cone_spacing_m = br.cone_spacing_m;
-  stats.cone_links = br.cone_links;
-  stats.blur_measured = br.measured;
+  m.run_blur(grid, stats);
   const std::int64_t t4 = clock::mono_ns();
   stats.blur_ns = t4 - t3;
   stats.total_ns = t4 - t0;
-
-  if (degraded) {
-    grid.quality = GridQuality::degraded;
-    stats.quality = GridQuality::degraded;
-    stats.reason = reason;
-    ++m.bad_frames;
-    KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "cloud seq %u: degraded cost grid: %s (%zu points in, %zu valid)",
-                          static_cast<unsigned>(cloud_lidar.seq), reason, n_in, valid);
-    return false;
-  }
-  grid.quality = GridQuality::ok;
-  stats.quality = GridQuality::ok;
-  return true;
+  return m.finish_frame(cloud_lidar, grid, stats);
 }
 
 }  // namespace kart::perception
