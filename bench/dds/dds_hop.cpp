@@ -172,6 +172,13 @@ struct MsgOps<kart_bounded::msg::OccupancyGrid> {
   static constexpr const char* kTypeName = dds::type_name::kOccupancyGrid;
 };
 
+// The ping and pong topics of a bounded type, with the large topics' profiles (the cloud's and the grid's).
+template <typename Msg>
+dds::TopicSpec<typename MsgOps<Msg>::Traits> hop_topic(bool pong) {
+  return {pong ? kPongTopic : kPingTopic, MsgOps<Msg>::kTypeName, dds::profile::kLargeWriter,
+          dds::profile::kLargeReader};
+}
+
 // The sequence number travels in the header stamp (as nanoseconds), which the conversions carry through.
 template <typename Msg>
 std::uint64_t seq_of(const Msg& m) {
@@ -183,16 +190,12 @@ class TypedPath final : public Path {
  public:
   TypedPath(dds::Participant& participant, const Msg& prototype, bool echo, OnReply on_reply)
       : msg_(prototype), on_reply_(std::move(on_reply)) {
-    using Ops = MsgOps<Msg>;
     bytes_ = serialize(msg_).bytes.size();
-    writer_ = participant.make_writer<typename Ops::Traits>(echo ? kPongTopic : kPingTopic, Ops::kTypeName,
-                                                            dds::profile::kLargeWriter);
-    reader_ = participant.make_reader<typename Ops::Traits>(
-        echo ? kPingTopic : kPongTopic, Ops::kTypeName, dds::profile::kLargeReader,
-        [this, echo](const Msg& m, const fdds::SampleInfo&) {
-          if (echo) writer_.write(m);
-          else on_reply_(seq_of(m));
-        });
+    writer_ = participant.make_writer(hop_topic<Msg>(echo));
+    reader_ = participant.make_reader(hop_topic<Msg>(!echo), [this, echo](const Msg& m, const fdds::SampleInfo&) {
+      if (echo) writer_.write(m);
+      else on_reply_(seq_of(m));
+    });
   }
   void send(std::uint64_t seq) override {
     std::lock_guard<std::mutex> lock(send_mutex_);
@@ -220,22 +223,18 @@ class ParticipantPath final : public Path {
  public:
   ParticipantPath(dds::Participant& participant, const Core& prototype, bool echo, OnReply on_reply)
       : core_(prototype), echo_(echo), on_reply_(std::move(on_reply)) {
-    using Ops = MsgOps<Msg>;
     dds::to_msg(core_, out_);
     bytes_ = serialize(out_).bytes.size();
-    writer_ = participant.make_writer<typename Ops::Traits>(echo ? kPongTopic : kPingTopic, Ops::kTypeName,
-                                                            dds::profile::kLargeWriter);
+    writer_ = participant.make_writer(hop_topic<Msg>(echo));
     // The listener copies the sample into the mailbox and wakes the worker, as perception and the planner do.
-    reader_ = participant.make_reader<typename Ops::Traits>(echo ? kPingTopic : kPongTopic, Ops::kTypeName,
-                                                            dds::profile::kLargeReader,
-                                                            [this](const Msg& m, const fdds::SampleInfo&) {
-                                                              {
-                                                                std::lock_guard<std::mutex> lock(box_mutex_);
-                                                                pending_ = m;
-                                                                full_ = true;
-                                                              }
-                                                              box_cv_.notify_one();
-                                                            });
+    reader_ = participant.make_reader(hop_topic<Msg>(!echo), [this](const Msg& m, const fdds::SampleInfo&) {
+      {
+        std::lock_guard<std::mutex> lock(box_mutex_);
+        pending_ = m;
+        full_ = true;
+      }
+      box_cv_.notify_one();
+    });
     worker_ = std::thread([this] { work(); });
   }
   ~ParticipantPath() override { stop(); }

@@ -77,8 +77,7 @@ class LidarSide {
       : receiver_(params.udp_address, params.udp_port, params.rcvbuf_bytes),
         builder_(params),
         latency_(latency) {
-    writer_ = participant.make_writer<dds::CloudTraits>(dds::topic::kPoints, dds::type_name::kPointCloud2,
-                                                        dds::profile::kLargeWriter);
+    writer_ = participant.make_writer(dds::kPointsTopic);
     KART_LOG_INFO(kLog, "LiDAR: %s on %s:%d (receive buffer %d of %d bytes), cut at %.1f deg, range %.2f..%.1f m",
                   params.model.c_str(), params.udp_address.c_str(), receiver_.port(), receiver_.rcvbuf_granted_bytes(),
                   receiver_.rcvbuf_requested_bytes(), params.cut_azimuth_deg, params.min_range_m, params.max_range_m);
@@ -195,8 +194,7 @@ class KartSide {
       : bus_(can::open_bus(params.bus)),
         supervisor_(params, vehicle, can::make_codec(vehicle, dbc_path)),
         latency_(latency) {
-    state_writer_ = participant.make_writer<dds::StateTraits>(dds::topic::kVehicleState, dds::type_name::kVehicleState,
-                                                              dds::profile::kStateWriter);
+    state_writer_ = participant.make_writer(dds::kVehicleStateTopic);
     KART_LOG_INFO(kLog, "CAN: %s, codec %s, %.0f Hz, watchdog %.3f s (commands older than %.3f s rejected), %s",
                   params.bus.c_str(), supervisor_.codec_name(), params.send_rate_hz, params.watchdog.timeout_s,
                   params.watchdog.max_command_age_s,
@@ -457,18 +455,18 @@ int run(const Options& o) {
   }
   dds::ReaderHandle cmd_reader, request_reader, path_reader;
   if (kart_side) {
-    cmd_reader = participant.make_reader<dds::CmdTraits>(
-        dds::topic::kCmd, dds::type_name::kAckermannDriveStamped, dds::profile::kCommandReader,
+    cmd_reader = participant.make_reader(
+        dds::kCmdTopic,
         [&](const ackermann_msgs::msg::AckermannDriveStamped& m, const eprosima::fastdds::dds::SampleInfo& info) {
           kart_side->on_command(m, info.related_sample_identity);
         });
-    request_reader = participant.make_reader<dds::RequestTraits>(
-        dds::topic::kDriverRequest, dds::type_name::kDriverRequest, dds::profile::kRequestReader,
+    request_reader = participant.make_reader(
+        dds::kDriverRequestTopic,
         [&](const kart_msgs::msg::DriverRequest& m, const eprosima::fastdds::dds::SampleInfo&) {
           kart_side->on_request(m);
         });
-    path_reader = participant.make_reader<dds::PathTraits>(
-        dds::topic::kPath, dds::type_name::kPath, dds::profile::kStateReader,
+    path_reader = participant.make_reader(
+        dds::kPathTopic,
         [&](const nav_msgs::msg::Path& m, const eprosima::fastdds::dds::SampleInfo&) { kart_side->on_path(m); });
   }
   std::thread lidar_thread;

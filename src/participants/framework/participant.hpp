@@ -76,6 +76,19 @@ struct TypeTraits {
   using PubSub = P;
 };
 
+/// One topic as the participants use it: its type, its DDS name, the type name registered for it, and the QoS
+/// profiles its writers and its readers are made from. The kart's topics are in topics.hpp.
+template <typename TraitsT>
+struct TopicSpec {
+  using Traits = TraitsT;
+  const char* name;
+  const char* type_name;
+  const char* writer_profile;
+  const char* reader_profile;
+  /// The same topic, read with another QoS profile.
+  constexpr TopicSpec read_with(const char* profile) const { return {name, type_name, writer_profile, profile}; }
+};
+
 class Participant;
 
 /// Typed DataWriter handle. Owned by its Participant; must not outlive it.
@@ -192,14 +205,14 @@ class Participant {
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
 
-  /// Registers `Traits::PubSub` under `type_name` (once), creates/reuses the topic and a writer from `profile`.
+  /// Registers `Traits::PubSub` under the spec's type name (once), creates/reuses the topic and a writer from the
+  /// spec's writer profile.
   template <typename Traits>
-  Writer<typename Traits::Type> make_writer(const std::string& topic, const std::string& type_name,
-                                            const std::string& profile);
-  /// `prepare` (optional) is applied once to the sample the listener takes into, e.g. to reserve its buffers.
+  Writer<typename Traits::Type> make_writer(const TopicSpec<Traits>& spec);
+  /// A reader from the spec's reader profile. `prepare` (optional) is applied once to the sample the listener
+  /// takes into, e.g. to reserve its buffers.
   template <typename Traits>
-  ReaderHandle make_reader(const std::string& topic, const std::string& type_name, const std::string& profile,
-                           SampleCallback<typename Traits::Type> callback,
+  ReaderHandle make_reader(const TopicSpec<Traits>& spec, SampleCallback<typename Traits::Type> callback,
                            const std::function<void(typename Traits::Type&)>& prepare = {});
 
   /// One line: the file, the participant profile, the transports, the domain.
@@ -285,27 +298,25 @@ bool Writer<T>::wait_for_matched(int n, std::chrono::milliseconds timeout) const
 }
 
 template <typename Traits>
-Writer<typename Traits::Type> Participant::make_writer(const std::string& topic, const std::string& type_name,
-                                                       const std::string& profile) {
+Writer<typename Traits::Type> Participant::make_writer(const TopicSpec<Traits>& spec) {
   eprosima::fastdds::dds::TypeSupport type(new typename Traits::PubSub());
   Writer<typename Traits::Type> w;
   w.matched_ = std::make_shared<std::atomic<int>>(0);
-  w.writer_ = create_writer(topic_for(topic, type_name, type), profile, w.matched_);
+  w.writer_ = create_writer(topic_for(spec.name, spec.type_name, type), spec.writer_profile, w.matched_);
   return w;
 }
 
 template <typename Traits>
-ReaderHandle Participant::make_reader(const std::string& topic, const std::string& type_name,
-                                      const std::string& profile, SampleCallback<typename Traits::Type> callback,
+ReaderHandle Participant::make_reader(const TopicSpec<Traits>& spec, SampleCallback<typename Traits::Type> callback,
                                       const std::function<void(typename Traits::Type&)>& prepare) {
   eprosima::fastdds::dds::TypeSupport type(new typename Traits::PubSub());
   auto listener =
-      std::make_unique<detail::ReaderListener<typename Traits::Type>>(topic, std::move(callback), prepare);
+      std::make_unique<detail::ReaderListener<typename Traits::Type>>(spec.name, std::move(callback), prepare);
   ReaderHandle r;
   r.matched_ = listener->matched;
   r.lost_ = listener->lost;
   r.gate_ = listener->gate;
-  r.reader_ = create_reader(topic_for(topic, type_name, type), profile, std::move(listener));
+  r.reader_ = create_reader(topic_for(spec.name, spec.type_name, type), spec.reader_profile, std::move(listener));
   return r;
 }
 

@@ -1,6 +1,10 @@
 #pragma once
 // The kart's topics: DDS names (ROS 2 convention `rt/<name>`), registered type names (`pkg::msg::dds_::Type_`)
-// and the QoS profile each side uses. The large topics use bounded, wire-identical twins of the ROS types.
+// and the QoS profile each side uses, gathered in one descriptor per topic (kCmdTopic, ...) that writers and readers
+// are made from. The large topics use bounded, wire-identical twins of the ROS types.
+#include <string>
+#include <tuple>
+
 #include "ackermann_msgs/msg/AckermannDriveStampedPubSubTypes.h"
 #include "geometry_msgs/msg/PointStampedPubSubTypes.h"
 #include "kart_bounded/msg/OccupancyGridPubSubTypes.h"
@@ -60,5 +64,49 @@ using CmdTraits =
     TypeTraits<ackermann_msgs::msg::AckermannDriveStamped, ackermann_msgs::msg::AckermannDriveStampedPubSubType>;
 using StateTraits = TypeTraits<kart_msgs::msg::VehicleState, kart_msgs::msg::VehicleStatePubSubType>;
 using RequestTraits = TypeTraits<kart_msgs::msg::DriverRequest, kart_msgs::msg::DriverRequestPubSubType>;
+
+// One descriptor per topic: what every writer and reader of it is made from.
+inline constexpr TopicSpec<CloudTraits> kPointsTopic{topic::kPoints, type_name::kPointCloud2, profile::kLargeWriter,
+                                                     profile::kLargeReader};
+inline constexpr TopicSpec<CloudTraits> kPointsNonGroundTopic{topic::kPointsNonGround, type_name::kPointCloud2,
+                                                              profile::kLargeWriter, profile::kLargeReader};
+inline constexpr TopicSpec<GridTraits> kCostmapTopic{topic::kCostmap, type_name::kOccupancyGrid, profile::kLargeWriter,
+                                                     profile::kLargeReader};
+inline constexpr TopicSpec<PathTraits> kPathTopic{topic::kPath, type_name::kPath, profile::kStateWriter,
+                                                  profile::kStateReader};
+inline constexpr TopicSpec<GoalTraits> kGoalTopic{topic::kGoal, type_name::kPointStamped, profile::kStateWriter,
+                                                  profile::kStateReader};
+inline constexpr TopicSpec<CmdTraits> kCmdTopic{topic::kCmd, type_name::kAckermannDriveStamped, profile::kCommandWriter,
+                                                profile::kCommandReader};
+inline constexpr TopicSpec<StateTraits> kVehicleStateTopic{topic::kVehicleState, type_name::kVehicleState,
+                                                           profile::kStateWriter, profile::kStateReader};
+inline constexpr TopicSpec<RequestTraits> kDriverRequestTopic{topic::kDriverRequest, type_name::kDriverRequest,
+                                                              profile::kRequestWriter, profile::kRequestReader};
+
+// The large topics as a ROS 2 tool sees them: the unbounded ROS-shaped types, with the sensor profiles.
+inline constexpr TopicSpec<RosCloudTraits> kRosPointsTopic{topic::kPoints, type_name::kPointCloud2,
+                                                           profile::kSensorWriter, profile::kSensorReader};
+inline constexpr TopicSpec<RosCloudTraits> kRosPointsNonGroundTopic{topic::kPointsNonGround, type_name::kPointCloud2,
+                                                                    profile::kSensorWriter, profile::kSensorReader};
+inline constexpr TopicSpec<RosGridTraits> kRosCostmapTopic{topic::kCostmap, type_name::kOccupancyGrid,
+                                                           profile::kSensorWriter, profile::kSensorReader};
+
+/// Every kart topic, for the tools that take one by name (kart topic).
+inline constexpr std::tuple kKartTopics{kPointsTopic, kPointsNonGroundTopic, kCostmapTopic,      kPathTopic, kGoalTopic,
+                                        kCmdTopic,    kVehicleStateTopic,    kDriverRequestTopic};
+/// The topics a ROS 2 tool reads with the unbounded types.
+inline constexpr std::tuple kRosTopics{kRosPointsTopic, kRosPointsNonGroundTopic, kRosCostmapTopic};
+
+/// Calls `f` with the descriptor of `topics` (a tuple of TopicSpec) named `name`; false when none is.
+template <typename Topics, typename F>
+bool with_topic(const Topics& topics, const std::string& name, F&& f) {
+  return std::apply([&](const auto&... spec) { return ((name == spec.name && (f(spec), true)) || ...); }, topics);
+}
+
+/// Calls `f` with every descriptor of `topics`, in order.
+template <typename Topics, typename F>
+void for_each_topic(const Topics& topics, F&& f) {
+  std::apply([&](const auto&... spec) { (f(spec), ...); }, topics);
+}
 
 }  // namespace kart::dds

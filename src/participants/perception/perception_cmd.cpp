@@ -58,20 +58,15 @@ int run(const Options& o) {
   perception::Pipeline pipeline(params, vehicle.T_base_lidar);
 
   dds::Participant participant(o.dds, "kart_perception");
-  auto grid_writer = participant.make_writer<dds::GridTraits>(dds::topic::kCostmap, dds::type_name::kOccupancyGrid,
-                                                              dds::profile::kLargeWriter);
+  auto grid_writer = participant.make_writer(dds::kCostmapTopic);
   dds::Writer<kart_bounded::msg::PointCloud2> nonground_writer;
-  if (o.publish_nonground)
-    nonground_writer = participant.make_writer<dds::CloudTraits>(dds::topic::kPointsNonGround,
-                                                                 dds::type_name::kPointCloud2,
-                                                                 dds::profile::kLargeWriter);
+  if (o.publish_nonground) nonground_writer = participant.make_writer(dds::kPointsNonGroundTopic);
   // The kart's speed and yaw rate from the driver's state (measured on CAN), for the blind-zone memory.
   std::mutex state_mutex;
   perception::Odometry odometry;
   std::int64_t state_received_ns = 0;
-  auto state_reader = participant.make_reader<dds::StateTraits>(
-      dds::topic::kVehicleState, dds::type_name::kVehicleState, dds::profile::kStateReader,
-      [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
+  auto state_reader = participant.make_reader(
+      dds::kVehicleStateTopic, [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
         const double v = m.speed_mps(), delta = m.steering_angle_rad();
         std::lock_guard<std::mutex> lock(state_mutex);
         odometry.known = std::isfinite(v) && std::isfinite(delta);
@@ -92,8 +87,8 @@ int run(const Options& o) {
                           static_cast<long long>(seq), age_s, o.max_cloud_age_s);
     return true;
   };
-  auto reader = participant.make_reader<dds::CloudTraits>(
-      dds::topic::kPoints, dds::type_name::kPointCloud2, dds::profile::kLargeReader,
+  auto reader = participant.make_reader(
+      dds::kPointsTopic,
       [&](const kart_bounded::msg::PointCloud2& msg, const eprosima::fastdds::dds::SampleInfo& info) {
         const std::int64_t stamp_ns = dds::from_time(msg.header().stamp());
         if (too_old_to_take(stamp_ns, info.sample_identity.sequence_number().to64long())) return;

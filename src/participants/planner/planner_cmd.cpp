@@ -60,21 +60,16 @@ int run(const Options& o) {
   planning::Planner planner(params, vehicle);
 
   dds::Participant participant(o.dds, "kart_planner");
-  auto cmd_writer = participant.make_writer<dds::CmdTraits>(dds::topic::kCmd, dds::type_name::kAckermannDriveStamped,
-                                                            dds::profile::kCommandWriter);
-  auto path_writer =
-      participant.make_writer<dds::PathTraits>(dds::topic::kPath, dds::type_name::kPath, dds::profile::kStateWriter);
-  auto goal_writer = participant.make_writer<dds::GoalTraits>(dds::topic::kGoal, dds::type_name::kPointStamped,
-                                                              dds::profile::kStateWriter);
-  auto request_writer = participant.make_writer<dds::RequestTraits>(
-      dds::topic::kDriverRequest, dds::type_name::kDriverRequest, dds::profile::kRequestWriter);
+  auto cmd_writer = participant.make_writer(dds::kCmdTopic);
+  auto path_writer = participant.make_writer(dds::kPathTopic);
+  auto goal_writer = participant.make_writer(dds::kGoalTopic);
+  auto request_writer = participant.make_writer(dds::kDriverRequestTopic);
 
   std::mutex state_mutex;
   planning::VehicleStateInput state;
   state.speed_mps = std::nan("");  // no state yet: the planner stops until the driver reports one
-  auto state_reader = participant.make_reader<dds::StateTraits>(
-      dds::topic::kVehicleState, dds::type_name::kVehicleState, dds::profile::kStateReader,
-      [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
+  auto state_reader = participant.make_reader(
+      dds::kVehicleStateTopic, [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
         std::lock_guard<std::mutex> lock(state_mutex);
         state.speed_mps = m.speed_mps();
         state.steering_rad = m.steering_angle_rad();
@@ -84,8 +79,8 @@ int run(const Options& o) {
   // The grids go through a mailbox to this thread (the newest waits; an older one is dropped as late): the
   // planner never runs on Fast DDS's thread, and a slow frame never holds up the reader.
   dds::Mailbox<kart_bounded::msg::OccupancyGrid> grids;
-  auto grid_reader = participant.make_reader<dds::GridTraits>(
-      dds::topic::kCostmap, dds::type_name::kOccupancyGrid, dds::profile::kLargeReader,
+  auto grid_reader = participant.make_reader(
+      dds::kCostmapTopic,
       [&](const kart_bounded::msg::OccupancyGrid& m, const eprosima::fastdds::dds::SampleInfo& info) {
         grids.put(m, info.related_sample_identity, dds::from_time(m.header().stamp()));
       });

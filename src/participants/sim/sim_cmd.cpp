@@ -268,12 +268,10 @@ int run(const Options& o) {
 
   // The operator's part on DDS: arm the kart when it stands latched.
   dds::Participant participant(o.dds, "kart_sim");
-  auto request_writer = participant.make_writer<dds::RequestTraits>(
-      dds::topic::kDriverRequest, dds::type_name::kDriverRequest, dds::profile::kRequestWriter);
+  auto request_writer = participant.make_writer(dds::kDriverRequestTopic);
   std::atomic<std::int64_t> last_rearm_ns{0};
-  auto state_reader = participant.make_reader<dds::StateTraits>(
-      dds::topic::kVehicleState, dds::type_name::kVehicleState, dds::profile::kStateReader,
-      [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
+  auto state_reader = participant.make_reader(
+      dds::kVehicleStateTopic, [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
         if (!cfg.auto_arm || m.stop_state() != 2 || std::abs(m.speed_mps()) > 0.05) return;
         const std::int64_t now = clock::mono_ns();
         if (now - last_rearm_ns.load() < 300'000'000LL) return;  // one request per 0.3 s while it stays latched

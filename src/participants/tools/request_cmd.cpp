@@ -25,15 +25,14 @@ struct RequestOptions {
 int run_request(const RequestOptions& o) {
   Shutdown::install();
   Participant p(o.dds, "kart_request");
-  auto writer = p.make_writer<RequestTraits>(topic::kDriverRequest, type_name::kDriverRequest, profile::kRequestWriter);
+  auto writer = p.make_writer(kDriverRequestTopic);
   std::atomic<std::int64_t> trips{-1};
   std::atomic<int> stop_state{-1};
-  auto reader = p.make_reader<StateTraits>(topic::kVehicleState, type_name::kVehicleState, profile::kStateReader,
-                                           [&](const kart_msgs::msg::VehicleState& m,
-                                               const eprosima::fastdds::dds::SampleInfo&) {
-                                             trips.store(m.trip_count());
-                                             stop_state.store(m.stop_state());
-                                           });
+  auto reader = p.make_reader(kVehicleStateTopic,
+                              [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
+                                trips.store(m.trip_count());
+                                stop_state.store(m.stop_state());
+                              });
   const auto timeout = std::chrono::milliseconds(static_cast<int>(o.timeout_s * 1000));
   if (!writer.wait_for_matched(1, timeout)) {
     std::fprintf(stderr, "kart request: no driver is listening on %s\n", topic::kDriverRequest);

@@ -348,7 +348,7 @@ void print_matched(const std::string& topic, const char* endpoints, int n) {
 }
 
 template <typename Traits>
-int publish(Participant& p, const Options& o, const char* type, const char* profile) {
+int publish(Participant& p, const Options& o, const TopicSpec<Traits>& spec) {
   std::vector<RecordedCommand> recording;
   if constexpr (std::is_same_v<typename Traits::Type, ackermann_msgs::msg::AckermannDriveStamped>) {
     if (!o.replay.empty()) recording = load_recording(o.replay);
@@ -356,7 +356,7 @@ int publish(Participant& p, const Options& o, const char* type, const char* prof
   const int count = recording.empty() ? o.count
                     : o.count > 0     ? std::min(o.count, static_cast<int>(recording.size()))
                                       : static_cast<int>(recording.size());
-  auto writer = p.make_writer<Traits>(o.topic, type, profile);
+  auto writer = p.make_writer(spec);
   if (o.wait_readers > 0 && !writer.wait_for_matched(o.wait_readers, std::chrono::milliseconds(
                                                                           static_cast<int>(o.timeout_s * 1000)))) {
     std::fprintf(stderr, "kart topic pub: no reader matched %s within %.1f s\n", o.topic.c_str(), o.timeout_s);
@@ -409,31 +409,28 @@ int publish(Participant& p, const Options& o, const char* type, const char* prof
 }
 
 template <typename Traits>
-int echo(Participant& p, const Options& o, const char* type, const char* profile) {
+int echo(Participant& p, const Options& o, const TopicSpec<Traits>& spec) {
   std::atomic<int> received{0};
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> record{nullptr, &std::fclose};
   if (!o.record.empty()) {
     record.reset(std::fopen(o.record.c_str(), "w"));
     if (!record) throw std::runtime_error("cannot write the recording '" + o.record + "'");
   }
-  auto reader = p.make_reader<Traits>(o.topic, type, profile,
-                                      [&](const typename Traits::Type& m, const eprosima::fastdds::dds::SampleInfo& info) {
-                                        if constexpr (std::is_same_v<typename Traits::Type,
-                                                                     ackermann_msgs::msg::AckermannDriveStamped>) {
-                                          if (record) {
-                                            std::fprintf(record.get(), "%s\n",
-                                                         record_line(m, info.related_sample_identity).c_str());
-                                            std::fflush(record.get());
-                                          }
-                                        }
-                                        (void)info;
-                                        Digest d;
-                                        const std::size_t n = digest_of(d, m);
-                                        const int i = received.fetch_add(1);
-                                        if (i < o.count || o.count <= 0)
-                                          print_line("received", o.topic, i, from_time(m.header().stamp()), n, d.hex());
-                                        if (o.count > 0 && i + 1 >= o.count) Shutdown::request();
-                                      });
+  using SampleInfo = eprosima::fastdds::dds::SampleInfo;
+  auto reader = p.make_reader(spec, [&](const typename Traits::Type& m, const SampleInfo& info) {
+    if constexpr (std::is_same_v<typename Traits::Type, ackermann_msgs::msg::AckermannDriveStamped>) {
+      if (record) {
+        std::fprintf(record.get(), "%s\n", record_line(m, info.related_sample_identity).c_str());
+        std::fflush(record.get());
+      }
+    }
+    (void)info;
+    Digest d;
+    const std::size_t n = digest_of(d, m);
+    const int i = received.fetch_add(1);
+    if (i < o.count || o.count <= 0) print_line("received", o.topic, i, from_time(m.header().stamp()), n, d.hex());
+    if (o.count > 0 && i + 1 >= o.count) Shutdown::request();
+  });
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<int>(o.timeout_s * 1000));
   bool announced = false;
   while (!Shutdown::requested() && std::chrono::steady_clock::now() < deadline) {
@@ -455,41 +452,27 @@ template <bool Pub>
 int run(const Options& o) {
   Shutdown::install();
   Participant p(o.dds, Pub ? "kart_topic_pub" : "kart_topic_echo");
-  auto go = [&](auto traits, const char* type, const char* wprofile, const char* rprofile) {
-    using T = decltype(traits);
-    return Pub ? publish<T>(p, o, type, wprofile) : echo<T>(p, o, type, rprofile);
-  };
   const std::string& t = o.topic;
   if ((!o.record.empty() || !o.replay.empty()) && t != topic::kCmd)
     throw cli::UsageError(std::string("--record and --replay are for ") + topic::kCmd + " only");
   if (o.source_seq_offset != 0 && o.replay.empty())
     throw cli::UsageError("--source-seq-offset shifts the sources of a --replay");
   if (!o.replay.empty() && o.live) throw cli::UsageError("--replay and --live do not go together");
-  if (t == topic::kPoints || t == topic::kPointsNonGround) {
-    if (o.ros_types && !Pub) return echo<RosCloudTraits>(p, o, type_name::kPointCloud2, profile::kSensorReader);
-    return go(CloudTraits{}, type_name::kPointCloud2, profile::kLargeWriter, profile::kLargeReader);
-  }
-  if (t == topic::kCostmap) {
-    if (o.ros_types && !Pub) return echo<RosGridTraits>(p, o, type_name::kOccupancyGrid, profile::kSensorReader);
-    return go(GridTraits{}, type_name::kOccupancyGrid, profile::kLargeWriter, profile::kLargeReader);
-  }
-  if (t == topic::kPath) return go(PathTraits{}, type_name::kPath, profile::kStateWriter, profile::kStateReader);
-  if (t == topic::kGoal) return go(GoalTraits{}, type_name::kPointStamped, profile::kStateWriter, profile::kStateReader);
-  if (t == topic::kCmd)
-    return go(CmdTraits{}, type_name::kAckermannDriveStamped, profile::kCommandWriter, profile::kCommandReader);
-  if (t == topic::kVehicleState)
-    return go(StateTraits{}, type_name::kVehicleState, profile::kStateWriter, profile::kStateReader);
-  if (t == topic::kDriverRequest)
-    return go(RequestTraits{}, type_name::kDriverRequest, profile::kRequestWriter, profile::kRequestReader);
+  int code = 0;
+  // A ROS 2 tool reads the large topics with the unbounded types.
+  if (o.ros_types && !Pub && with_topic(kRosTopics, t, [&](const auto& spec) { code = echo(p, o, spec); }))
+    return code;
+  if (with_topic(kKartTopics, t, [&](const auto& spec) { code = Pub ? publish(p, o, spec) : echo(p, o, spec); }))
+    return code;
   throw cli::UsageError("unknown topic '" + t + "' (kart topic list shows the topics)");
 }
 
-const std::map<std::string, std::string> kTopics = {
-    {topic::kPoints, type_name::kPointCloud2},       {topic::kPointsNonGround, type_name::kPointCloud2},
-    {topic::kCostmap, type_name::kOccupancyGrid},    {topic::kPath, type_name::kPath},
-    {topic::kGoal, type_name::kPointStamped},        {topic::kCmd, type_name::kAckermannDriveStamped},
-    {topic::kVehicleState, type_name::kVehicleState}, {topic::kDriverRequest, type_name::kDriverRequest},
-};
+// The topics and their type names, by name.
+std::map<std::string, std::string> topic_list() {
+  std::map<std::string, std::string> out;
+  for_each_topic(kKartTopics, [&](const auto& spec) { out.emplace(spec.name, spec.type_name); });
+  return out;
+}
 
 }  // namespace
 }  // namespace kart::dds
@@ -527,7 +510,7 @@ KART_REGISTER_COMMAND(kart::cli::CommandSpec{
       echo->add_flag("--ros-types", o->ros_types, "read with the unbounded ROS-shaped types, as a ROS 2 tool would");
       return [o, pub, list]() -> int {
         if (list->parsed()) {
-          for (const auto& [t, type] : kart::dds::kTopics) std::printf("%-32s %s\n", t.c_str(), type.c_str());
+          for (const auto& [t, type] : kart::dds::topic_list()) std::printf("%-32s %s\n", t.c_str(), type.c_str());
           return 0;
         }
         return pub->parsed() ? kart::dds::run<true>(*o) : kart::dds::run<false>(*o);

@@ -163,9 +163,8 @@ int run(const Options& o) {
 
   Latest latest;
   dds::Participant participant(o.dds, "kart_view");
-  auto grid_reader = participant.make_reader<dds::GridTraits>(
-      dds::topic::kCostmap, dds::type_name::kOccupancyGrid, kViewerReader,
-      [&](const kart_bounded::msg::OccupancyGrid& m, const SampleInfo&) {
+  auto grid_reader = participant.make_reader(
+      dds::kCostmapTopic.read_with(kViewerReader), [&](const kart_bounded::msg::OccupancyGrid& m, const SampleInfo&) {
         std::lock_guard<std::mutex> lock(latest.mutex);
         const char* reason = "";
         if (!dds::from_msg(m, latest.grid, &reason)) {
@@ -180,8 +179,8 @@ int run(const Options& o) {
         ++latest.grids;
         latest.changed.notify_all();
       });
-  auto path_reader = participant.make_reader<dds::PathTraits>(
-      dds::topic::kPath, dds::type_name::kPath, kViewerReader, [&](const nav_msgs::msg::Path& m, const SampleInfo&) {
+  auto path_reader = participant.make_reader(
+      dds::kPathTopic.read_with(kViewerReader), [&](const nav_msgs::msg::Path& m, const SampleInfo&) {
         std::lock_guard<std::mutex> lock(latest.mutex);
         latest.path.resize(m.poses().size());
         for (std::size_t i = 0; i < m.poses().size(); ++i) {
@@ -190,17 +189,15 @@ int run(const Options& o) {
         }
         latest.path_stamp_ns = dds::from_time(m.header().stamp());
       });
-  auto goal_reader = participant.make_reader<dds::GoalTraits>(
-      dds::topic::kGoal, dds::type_name::kPointStamped, kViewerReader,
-      [&](const geometry_msgs::msg::PointStamped& m, const SampleInfo&) {
+  auto goal_reader = participant.make_reader(
+      dds::kGoalTopic.read_with(kViewerReader), [&](const geometry_msgs::msg::PointStamped& m, const SampleInfo&) {
         std::lock_guard<std::mutex> lock(latest.mutex);
         latest.goal = viz::PointBase{m.point().x(), m.point().y()};
         latest.goal_stamp_ns = dds::from_time(m.header().stamp());
         latest.changed.notify_all();
       });
-  auto state_reader = participant.make_reader<dds::StateTraits>(
-      dds::topic::kVehicleState, dds::type_name::kVehicleState, kViewerReader,
-      [&](const kart_msgs::msg::VehicleState& m, const SampleInfo&) {
+  auto state_reader = participant.make_reader(
+      dds::kVehicleStateTopic.read_with(kViewerReader), [&](const kart_msgs::msg::VehicleState& m, const SampleInfo&) {
         std::lock_guard<std::mutex> lock(latest.mutex);
         if (!latest.state) latest.state.emplace();
         viz::KartState& s = *latest.state;
@@ -213,8 +210,8 @@ int run(const Options& o) {
         s.trip_count = m.trip_count();
         latest.state_mono_ns = clock::mono_ns();
       });
-  auto cmd_reader = participant.make_reader<dds::CmdTraits>(
-      dds::topic::kCmd, dds::type_name::kAckermannDriveStamped, kViewerReader,
+  auto cmd_reader = participant.make_reader(
+      dds::kCmdTopic.read_with(kViewerReader),
       [&](const ackermann_msgs::msg::AckermannDriveStamped& m, const SampleInfo&) {
         std::lock_guard<std::mutex> lock(latest.mutex);
         latest.command = viz::DriveCommand{m.drive().speed(), m.drive().steering_angle(), m.drive().acceleration(),
