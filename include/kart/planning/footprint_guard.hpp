@@ -16,8 +16,9 @@ namespace kart::planning {
 struct FootprintGuardParams {
   bool enabled = true;
   /// Cells from this cost (0..100) are obstacles to the body: the saturated core of a blurred cone (its peak is
-  /// 100) and the walls drawn between cones. Unknown cells (-1) are not: the dead-end check and the grid checks
-  /// deal with those.
+  /// 100). The shipped perception draws the links between cones at 99 (blur.link_cost), so that a link, its guess
+  /// at a boundary, is not taken for a cone: a wrong link across the track (the start line's orange cones) would
+  /// hold the kart for nothing; the dead-end check answers links. Unknown cells (-1) are not obstacles here either.
   int obstacle_cost = 100;
   /// m. The body is grown by this on every side.
   double clearance_m = 0.05;
