@@ -1,10 +1,11 @@
 # The DDS side: the participant framework, conversions between IDL and core types, and the participants.
 # Everything here is linked into the `kart` program as object code (commands register themselves statically).
 # The framework knows no command line; the DDS flags that fill its options are src/cli's (kart_dds_cli).
-add_library(kart_dds STATIC framework/participant.cpp framework/shutdown.cpp framework/convert.cpp)
+add_library(kart_dds STATIC framework/participant.cpp framework/shutdown.cpp framework/stop.cpp framework/convert.cpp)
 target_include_directories(kart_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kart_dds PUBLIC kart_dds_types kart_common PRIVATE kart_warnings)
-add_library(kart_dds_cli STATIC ${CMAKE_SOURCE_DIR}/src/cli/dds_options.cpp)
+add_library(kart_dds_cli STATIC ${CMAKE_SOURCE_DIR}/src/cli/dds_options.cpp
+                                ${CMAKE_SOURCE_DIR}/src/cli/participant_command.cpp)
 target_include_directories(kart_dds_cli PUBLIC ${CMAKE_SOURCE_DIR}/src/cli)
 target_link_libraries(kart_dds_cli PUBLIC kart_dds CLI11::CLI11 PRIVATE kart_warnings)
 

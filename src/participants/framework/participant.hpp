@@ -36,6 +36,13 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Options a participant cannot run with (a bad value, flags that do not go together): the user's to fix. The
+/// command line reports it as one of its own usage errors.
+class OptionsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 struct DdsOptions {
   std::string profiles_file;                 ///< empty: FASTRTPS_DEFAULT_PROFILES_FILE or single_host.xml
   std::string participant_profile = "kart_participant";
