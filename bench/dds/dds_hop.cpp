@@ -42,12 +42,12 @@
 
 #include "dds_options.hpp"
 #include "framework/convert.hpp"
-#include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
 #include "hop_payloads.hpp"
 #include "kart/common/clock.hpp"
 #include "kart/common/log.hpp"
 #include "opaque_type.hpp"
+#include "participant_command.hpp"
 
 extern char** environ;
 
@@ -323,13 +323,12 @@ void tear_down(std::unique_ptr<Path>& path, std::unique_ptr<dds::Participant>& p
 
 // --- the echo ------------------------------------------------------------------------------------------------------
 
-int run_echo(const Options& o) {
+int run_echo(const Options& o, const dds::StopToken& stop) {
   ::prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlive the ping
-  dds::Shutdown::install();
   auto participant = std::make_unique<dds::Participant>(o.dds, "kart_bench_echo");
   auto path = make_path(o, *participant, true, nullptr);
   const std::int64_t deadline = clock::mono_ns() + static_cast<std::int64_t>(o.timeout_s * 1e9);
-  while (!dds::Shutdown::wait_for(std::chrono::milliseconds(100)) && clock::mono_ns() < deadline) {
+  while (!stop.wait_for(std::chrono::milliseconds(100)) && clock::mono_ns() < deadline) {
   }
   tear_down(path, participant);
   return 0;
@@ -408,7 +407,7 @@ class PingPong {
 
   /// Sends the first sample and waits; a sample whose reply is not in after `stall` is counted lost (after the
   /// warm-up) and the next one sent. False when `deadline` passed first.
-  bool run(std::chrono::nanoseconds stall, std::int64_t deadline_ns) {
+  bool run(std::chrono::nanoseconds stall, std::int64_t deadline_ns, const dds::StopToken& stop) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       sent_ns_ = clock::mono_ns();
@@ -418,7 +417,7 @@ class PingPong {
     while (!done_) {
       if (cv_.wait_for(lock, std::chrono::milliseconds(20), [&] { return done_; })) break;
       const std::int64_t now = clock::mono_ns();
-      if (now > deadline_ns || dds::Shutdown::requested()) return false;
+      if (now > deadline_ns || stop.requested()) return false;
       if (now - sent_ns_ > stall.count()) {
         if (expected_ >= std::uint64_t(warmup_)) ++lost_;
         const std::uint64_t next = ++expected_;
@@ -463,25 +462,25 @@ Json json_stats(const Stats& s) {
           {"mean", micros(s.mean)}};
 }
 
-int run_ping(const Options& o, const std::string& command) {
-  dds::Shutdown::install();
+int run_ping(const Options& o, const std::string& command, const dds::StopToken& stop) {
   const pid_t echo = start_echo(o);
   PingPong pp(o.warmup, o.samples);
   auto participant = std::make_unique<dds::Participant>(o.dds, "kart_bench_ping");
   auto path = make_path(o, *participant, false, [&pp](std::uint64_t seq) { pp.on_reply(seq); });
   pp.set_path(path.get());
   const std::int64_t deadline = clock::mono_ns() + static_cast<std::int64_t>(o.timeout_s * 1e9);
-  while (!path->matched() && clock::mono_ns() < deadline && !dds::Shutdown::requested()) {
+  while (!path->matched() && clock::mono_ns() < deadline && !stop.requested()) {
     int status = 0;
     if (::waitpid(echo, &status, WNOHANG) == echo) {
       tear_down(path, participant);
       std::fprintf(stderr, "bench_dds_hop: the echo process exited before matching (status %d)\n", status);
       return 1;
     }
-    dds::Shutdown::wait_for(std::chrono::milliseconds(20));
+    stop.wait_for(std::chrono::milliseconds(20));
   }
   const bool matched = path->matched();
-  const bool ok = matched && pp.run(std::chrono::nanoseconds(static_cast<std::int64_t>(o.stall_s * 1e9)), deadline);
+  const bool ok =
+      matched && pp.run(std::chrono::nanoseconds(static_cast<std::int64_t>(o.stall_s * 1e9)), deadline, stop);
   const std::size_t bytes = path->serialized_bytes();
   tear_down(path, participant);
   stop_echo(echo);
@@ -540,7 +539,8 @@ int main(int argc, char** argv) {
   std::string command;
   for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
   try {
-    return o.role == "echo" ? run_echo(o) : run_ping(o, command);
+    const kart::dds::StopToken stop = kart::cli::process_stop();
+    return o.role == "echo" ? run_echo(o, stop) : run_ping(o, command, stop);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_dds_hop (%s): %s\n", o.role.c_str(), e.what());
     return 1;

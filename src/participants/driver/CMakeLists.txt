@@ -1,4 +1,5 @@
 if(TARGET kart_lidar AND TARGET kart_drive)
-  set(kart_participant_sources ${kart_participant_sources} ${CMAKE_CURRENT_SOURCE_DIR}/driver_cmd.cpp PARENT_SCOPE)
+  set(kart_participant_sources ${kart_participant_sources} ${CMAKE_CURRENT_SOURCE_DIR}/driver.cpp PARENT_SCOPE)
   set(kart_participant_libs ${kart_participant_libs} kart_lidar kart_drive kart_can PARENT_SCOPE)
+  set(kart_participant_commands ${kart_participant_commands} driver PARENT_SCOPE)
 endif()

@@ -9,7 +9,6 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "framework/shutdown.hpp"
 #include "kart/common/log.hpp"
 
 namespace kart::up {
@@ -43,7 +42,7 @@ void Supervisor::start(const std::string& name, std::vector<std::string> argv) {
   KART_LOG_INFO("up", "started %s (pid %d)", name.c_str(), static_cast<int>(pid));
 }
 
-std::optional<std::size_t> Supervisor::wait_any() {
+std::optional<std::size_t> Supervisor::wait_any(const dds::StopToken& stop) {
   for (;;) {
     for (std::size_t i = 0; i < children_.size(); ++i) {
       auto& c = children_[i];
@@ -54,7 +53,7 @@ std::optional<std::size_t> Supervisor::wait_any() {
         return i;
       }
     }
-    if (dds::Shutdown::wait_for(std::chrono::milliseconds(20))) return std::nullopt;
+    if (stop.wait_for(std::chrono::milliseconds(20))) return std::nullopt;
   }
 }
 

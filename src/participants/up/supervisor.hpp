@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "framework/stop.hpp"
+
 namespace kart::up {
 
 struct Child {
@@ -25,9 +27,9 @@ class Supervisor {
   ~Supervisor();
   /// Starts a child; it gets SIGTERM if this process dies (PR_SET_PDEATHSIG). Throws on fork/exec failure.
   void start(const std::string& name, std::vector<std::string> argv);
-  /// Waits until a child exits or shutdown is requested; returns the index of the child that exited, or nullopt
-  /// when shutdown was requested.
-  std::optional<std::size_t> wait_any();
+  /// Waits until a child exits or `stop` is requested; returns the index of the child that exited, or nullopt
+  /// when the stop was requested.
+  std::optional<std::size_t> wait_any(const dds::StopToken& stop);
   /// Sends SIGTERM to every running child, waits up to `grace` for each, then SIGKILLs what is left.
   void stop_all(std::chrono::milliseconds grace);
   const std::vector<Child>& children() const { return children_; }

@@ -313,7 +313,7 @@ const char* name_of(Role r) {
   return "?";
 }
 
-// The four participants with the commands and flags `kart up --sim` uses (src/participants/up/up_cmd.cpp), in real
+// The four participants with the commands and flags `kart up --sim` uses (src/participants/up/up.cpp), in real
 // time: the simulator does not arm the kart (the operator does, `kart request rearm`), does not end the run when the
 // kart stands, and traces every 10 ms.
 class Stack {

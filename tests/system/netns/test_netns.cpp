@@ -257,7 +257,7 @@ struct Deployment {
   }
 };
 
-// The four participants, started as `kart up --sim` starts them (src/participants/up/up_cmd.cpp), each in the
+// The four participants, started as `kart up --sim` starts them (src/participants/up/up.cpp), each in the
 // namespace of its host. The LiDAR packets and the CAN-over-UDP frames stay on the kart host's own loopback.
 struct Stack {
   std::unique_ptr<Process> planner, perception, driver, sim;

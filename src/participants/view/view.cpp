@@ -6,6 +6,8 @@
 //
 // The readers' callbacks run on Fast DDS's threads and only copy the sample into the latest-sample slot; drawing,
 // the window and the files are on the main thread (highgui wants its calls there).
+#include "view.hpp"
+
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
@@ -25,10 +27,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "command.hpp"
-#include "dds_options.hpp"
 #include "framework/convert.hpp"
-#include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
 #include "kart/common/clock.hpp"
 #include "kart/common/log.hpp"
@@ -60,16 +59,6 @@ Json age_value(double age_s) {
 constexpr const char* kViewerReader = "viewer_reader";
 // How long a frame waits for the path and goal the planner derives from its grid (a few ms after the grid on the kart).
 constexpr auto kPathWait = std::chrono::milliseconds(50);
-
-struct Options {
-  bool headless = false;
-  std::string out_dir;
-  int max_frames = 0;
-  int every = 1;
-  int scale = 2;
-  double timeout_s = 0.0;
-  dds::DdsOptions dds;
-};
 
 // The newest sample of each topic, as core types, with when it arrived.
 struct Latest {
@@ -144,18 +133,20 @@ void take_frame(Latest& latest, Frame& f) {
   if (f.command) f.command->age_s = (now - latest.command_mono_ns) * 1e-9;
 }
 
-int run(const Options& o) {
-  dds::Shutdown::install();
-  if (o.headless && o.out_dir.empty()) throw cli::UsageError("kart view --headless needs --out DIR for the PNG frames");
+}  // namespace
+
+int run(const Options& o, const dds::StopToken& stop) {
+  if (o.headless && o.out_dir.empty())
+    throw dds::OptionsError("kart view --headless needs --out DIR for the PNG frames");
   if (!o.headless && !o.out_dir.empty())
-    throw cli::UsageError("kart view --out writes files only with --headless (the window shows the frames)");
+    throw dds::OptionsError("kart view --out writes files only with --headless (the window shows the frames)");
   if (!o.headless) {
-    if (auto why = display_problem()) throw cli::UsageError(*why);
+    if (auto why = display_problem()) throw dds::OptionsError(*why);
   } else {
     std::error_code ec;
     fs::create_directories(o.out_dir, ec);
     if (ec || !fs::is_directory(o.out_dir))
-      throw cli::UsageError("cannot create the output folder '" + o.out_dir + "'");
+      throw dds::OptionsError("cannot create the output folder '" + o.out_dir + "'");
   }
   viz::RenderOptions ropt;
   ropt.scale = o.scale;
@@ -230,7 +221,7 @@ int run(const Options& o) {
   const std::int64_t start_ns = clock::mono_ns();
   bool window_open = false;
   int code = 0;
-  while (!dds::Shutdown::requested()) {
+  while (!stop.requested()) {
     if (o.timeout_s > 0 && clock::mono_ns() - start_ns > static_cast<std::int64_t>(o.timeout_s * 1e9)) {
       if (o.max_frames > 0) {
         std::fprintf(stderr, "kart view: %llu of %d frames within %.1f s\n", static_cast<unsigned long long>(written),
@@ -320,24 +311,4 @@ int run(const Options& o) {
   return code;
 }
 
-}  // namespace
 }  // namespace kart::view
-
-KART_REGISTER_COMMAND(kart::cli::CommandSpec{
-    "view", "live viewer of the cost grid, path, goal and kart state",
-    [](CLI::App& sub) -> kart::cli::Runner {
-      auto o = std::make_shared<kart::view::Options>();
-      sub.add_flag("--headless", o->headless, "no window: write the frames as PNG files (needs --out)");
-      sub.add_option("--out", o->out_dir, "folder for the PNG frames (frame_000001.png, ...) with --headless");
-      sub.add_option("--max-frames", o->max_frames, "stop after this many frames written (or shown); 0: no limit")
-          ->capture_default_str()
-          ->check(CLI::NonNegativeNumber);
-      sub.add_option("--every", o->every, "write every K-th frame only")->capture_default_str()->check(
-          CLI::Range(1, 100000));
-      sub.add_option("--scale", o->scale, "pixels per grid cell (1..8)")->capture_default_str()->check(CLI::Range(1, 8));
-      sub.add_option("--timeout-s", o->timeout_s, "stop after this long (with --max-frames unmet: exit 3); 0: never")
-          ->capture_default_str()
-          ->check(CLI::NonNegativeNumber);
-      kart::cli::add_dds_options(sub, o->dds);
-      return [o]() -> int { return kart::view::run(*o); };
-    }});

@@ -8,6 +8,8 @@
 // last path in a stop, the re-arm) are the supervisor's (kart/drive/supervisor.hpp, unit tested there); this file
 // is the poll loop that feeds it and the conversions from and to the messages. Every rejection (of a packet or of
 // a command) is counted by reason and reported every 5 s and at exit.
+#include "driver.hpp"
+
 #include <poll.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
@@ -23,10 +25,7 @@
 #include <system_error>
 #include <thread>
 
-#include "command.hpp"
-#include "dds_options.hpp"
 #include "framework/convert.hpp"
-#include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
 #include "kart/can/bus.hpp"
 #include "kart/can/codec.hpp"
@@ -44,29 +43,16 @@ namespace {
 using eprosima::fastrtps::rtps::SampleIdentity;
 constexpr const char* kLog = "driver";
 
-struct Options {
-  std::string vehicle;
-  std::string lidar_config;
-  std::string can_config;
-  std::string lidar_bind;  // ADDR:PORT, overrides the lidar config
-  std::string can_uri;     // overrides the can config
-  bool no_lidar = false;
-  bool no_can = false;
-  double watchdog_timeout_s = -1.0;  // overrides of the config (lockstep simulation)
-  double max_command_age_s = -1.0;
-  dds::DdsOptions dds;
-};
-
 void split_host_port(const std::string& s, std::string& host, int& port) {
   const auto colon = s.rfind(':');
-  if (colon == std::string::npos) throw cli::UsageError("expected ADDRESS:PORT, got '" + s + "'");
+  if (colon == std::string::npos) throw dds::OptionsError("expected ADDRESS:PORT, got '" + s + "'");
   host = s.substr(0, colon);
   try {
     port = std::stoi(s.substr(colon + 1));
   } catch (const std::exception&) {
-    throw cli::UsageError("bad port in '" + s + "'");
+    throw dds::OptionsError("bad port in '" + s + "'");
   }
-  if (port <= 0 || port > 65535) throw cli::UsageError("port out of range in '" + s + "'");
+  if (port <= 0 || port > 65535) throw dds::OptionsError("port out of range in '" + s + "'");
 }
 
 // --- LiDAR side ------------------------------------------------------------------------------------------
@@ -86,8 +72,8 @@ class LidarSide {
   /// The sequence number of the newest cloud written (or being written): no command can derive from a later one.
   std::int64_t newest_cloud_seq() const { return newest_seq_.load(std::memory_order_acquire); }
 
-  void run() {
-    while (!dds::Shutdown::requested()) {
+  void run(const dds::StopToken& stop) {
+    while (!stop.requested()) {
       auto d = receiver_.receive(std::chrono::milliseconds(100));
       // Every datagram goes to the builder: it counts and drops what is not a VLP-16 packet. The sensor sends its
       // position packets to their own port, so one the size of a position packet here is garbage (it could move
@@ -262,11 +248,11 @@ class KartSide {
     wake_.notify();
   }
 
-  void run() {
+  void run(const dds::StopToken& stop) {
     const std::int64_t period_ns = static_cast<std::int64_t>(1e9 / supervisor_.params().send_rate_hz);
     std::int64_t next = clock::mono_ns();
     std::int64_t last_state_ns = 0;
-    while (!dds::Shutdown::requested()) {
+    while (!stop.requested()) {
       // Wake at the next period, when a command or request arrives, when the watchdog is due to trip (a trip must
       // not wait for the 20 ms grid), or when the kart's feedback arrives (its state goes out at once, so a cloud
       // sent right after it is planned with the speed the kart has now, not one up to a period old).
@@ -417,9 +403,10 @@ class KartSide {
   void log_latency() { command_to_frame_.log_summary(); }
 };
 
-int run(const Options& o) {
-  if (o.no_lidar && o.no_can) throw cli::UsageError("--no-lidar and --no-can together leave nothing to run");
-  dds::Shutdown::install();
+}  // namespace
+
+int run(const Options& o, const dds::StopToken& stop) {
+  if (o.no_lidar && o.no_can) throw dds::OptionsError("--no-lidar and --no-can together leave nothing to run");
   const std::string dir = dds::profiles_dir() + "/kart/";
   const VehicleParams vehicle = load_vehicle_file(o.vehicle.empty() ? dir + "vehicle.yaml" : o.vehicle);
   lidar::LidarParams lidar_params;
@@ -470,10 +457,10 @@ int run(const Options& o) {
         [&](const nav_msgs::msg::Path& m, const eprosima::fastdds::dds::SampleInfo&) { kart_side->on_path(m); });
   }
   std::thread lidar_thread;
-  if (lidar_side) lidar_thread = std::thread([&] { lidar_side->run(); });
-  if (kart_side) kart_side->run();
+  if (lidar_side) lidar_thread = std::thread([&] { lidar_side->run(stop); });
+  if (kart_side) kart_side->run(stop);
   else
-    while (!dds::Shutdown::wait_for(std::chrono::milliseconds(200))) {
+    while (!stop.wait_for(std::chrono::milliseconds(200))) {
     }
   if (lidar_thread.joinable()) lidar_thread.join();
   latency.log_summary();
@@ -481,23 +468,4 @@ int run(const Options& o) {
   return 0;
 }
 
-}  // namespace
 }  // namespace kart::driver_participant
-
-KART_REGISTER_COMMAND(kart::cli::CommandSpec{
-    "driver", "driver participant: LiDAR in, CAN out, vehicle state",
-    [](CLI::App& sub) -> kart::cli::Runner {
-      auto o = std::make_shared<kart::driver_participant::Options>();
-      sub.add_option("--vehicle", o->vehicle, "vehicle parameters (default profiles/kart/vehicle.yaml)");
-      sub.add_option("--lidar-config", o->lidar_config, "LiDAR parameters (default profiles/kart/lidar.yaml)");
-      sub.add_option("--can-config", o->can_config, "CAN parameters (default profiles/kart/can.yaml)");
-      sub.add_option("--lidar-bind", o->lidar_bind, "ADDRESS:PORT to receive VLP-16 packets on (overrides the config)");
-      sub.add_option("--can", o->can_uri, "CAN bus URI: socketcan:can0 or udp://HOST:PORT[?listen=PORT]");
-      sub.add_flag("--no-lidar", o->no_lidar, "run only the kart side");
-      sub.add_option("--watchdog-timeout-s", o->watchdog_timeout_s,
-                     "override the watchdog timeout (lockstep simulation, where wall-clock gaps do not move the kart)");
-      sub.add_option("--max-command-age-s", o->max_command_age_s, "override the oldest command accepted");
-      sub.add_flag("--no-can", o->no_can, "run only the LiDAR side");
-      kart::cli::add_dds_options(sub, o->dds);
-      return [o]() -> int { return kart::driver_participant::run(*o); };
-    }});

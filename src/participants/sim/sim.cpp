@@ -2,6 +2,8 @@
 // the kart (real CAN frames over the UDP CAN backend), drives laps of a track, and writes a report and a picture.
 // On DDS it only does what an operator would: it reads the vehicle state and arms the kart (a re-arm request)
 // when it stands latched at a standstill.
+#include "sim.hpp"
+
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -13,10 +15,7 @@
 #include <limits>
 #include <memory>
 
-#include "command.hpp"
-#include "dds_options.hpp"
 #include "framework/convert.hpp"
-#include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
 #include "kart/common/clock.hpp"
 #include "kart/common/log.hpp"
@@ -32,30 +31,6 @@
 namespace kart::simulation {
 namespace {
 constexpr const char* kLog = "sim";
-
-struct Options {
-  std::string vehicle;
-  std::string plant;  // the simulated kart's own vehicle parameters; empty: the same as `vehicle`
-  std::vector<std::string> sets, plant_sets;  // overrides of the simulator's config and of the plant
-  std::string config;
-  std::string lidar_config;
-  std::string can_config;
-  std::string track;
-  int laps = 1;
-  bool lockstep = false;
-  std::string mode = "fast";
-  std::string lidar_to = "127.0.0.1:2368";
-  std::string can_bind = "127.0.0.1:47001";
-  std::string report;
-  std::string plot;
-  std::string pcap;
-  double timeout_s = 0.0;
-  double max_sim_time_s = 0.0;  // 0: from the config
-  bool no_auto_arm = false;
-  double standstill_end_s = -1.0;  // < 0: from the config
-  std::string trace;
-  dds::DdsOptions dds;
-};
 
 struct SimConfig {
   SessionParams session;
@@ -148,7 +123,7 @@ sim::Track load_track(const std::string& spec, const SimConfig& c, bool& kart_co
       used = 0;
     }
     if (digits.empty() || used != digits.size() || digits[0] == '-' || digits[0] == '+')
-      throw cli::UsageError("--track " + prefix + "SEED needs a whole number, got '" + spec + "'");
+      throw dds::OptionsError("--track " + prefix + "SEED needs a whole number, got '" + spec + "'");
     sim::Track t = sim::generate_track(fs ? c.generator_fs : c.generator, seed);
     t.name = spec;
     return t;
@@ -163,11 +138,11 @@ class UdpSender {
  public:
   explicit UdpSender(const std::string& host_port) {
     const auto colon = host_port.rfind(':');
-    if (colon == std::string::npos) throw cli::UsageError("--lidar-to needs HOST:PORT, got '" + host_port + "'");
+    if (colon == std::string::npos) throw dds::OptionsError("--lidar-to needs HOST:PORT, got '" + host_port + "'");
     to_.sin_family = AF_INET;
     to_.sin_port = htons(static_cast<std::uint16_t>(std::stoi(host_port.substr(colon + 1))));
     if (::inet_pton(AF_INET, host_port.substr(0, colon).c_str(), &to_.sin_addr) != 1)
-      throw cli::UsageError("--lidar-to: '" + host_port.substr(0, colon) + "' is not an IPv4 address");
+      throw dds::OptionsError("--lidar-to: '" + host_port.substr(0, colon) + "' is not an IPv4 address");
     fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     if (fd_ < 0) throw std::runtime_error("cannot open a UDP socket");
     int buf = 4 * 1024 * 1024;
@@ -209,8 +184,9 @@ void place_on_track(const sim::Track& track, SimConfig& cfg) {
                 ob.offset_m >= 0 ? "left of the centreline" : "right of the centreline");
 }
 
-int run(const Options& o) {
-  dds::Shutdown::install();
+}  // namespace
+
+int run(const Options& o, const dds::StopToken& stop) {
   const std::string dir = dds::profiles_dir() + "/kart/";
   // The simulator is the real kart: it uses the plant's parameters (grip, lags, delay, mount, CAN protocol); the
   // stack's vehicle file is only the default for them.
@@ -241,7 +217,7 @@ int run(const Options& o) {
     char msg[256];
     std::snprintf(msg, sizeof msg, "track '%s' is %.2f m wide at its narrowest: a kart %.2f m wide does not fit",
                   track.name.c_str(), narrowest_m, vehicle.width_m);
-    throw cli::UsageError(msg);
+    throw dds::OptionsError(msg);
   }
   place_on_track(track, cfg);
   KART_LOG_INFO(kLog, "track %s: %.1f m, %s, %zu cones, width %.2f..%.2f m; %s, %d lap(s), mode %s",
@@ -286,7 +262,7 @@ int run(const Options& o) {
       });
 
   Session session(cfg.session, vehicle, track, lidar_params.cut_azimuth_deg, std::move(bus), std::move(codec), packets);
-  sim::RunReport report = session.run([] { return dds::Shutdown::requested(); },
+  sim::RunReport report = session.run([&stop] { return stop.requested(); },
                                       [](const std::string& line) { std::printf("%s\n", line.c_str()); std::fflush(stdout); });
   report.track = track.name;
   report.mode = o.mode;
@@ -330,44 +306,4 @@ int run(const Options& o) {
   return static_cast<int>(code);
 }
 
-}  // namespace
 }  // namespace kart::simulation
-
-KART_REGISTER_COMMAND(kart::cli::CommandSpec{
-    "sim", "simulator: LiDAR packets over UDP and the kart over CAN",
-    [](CLI::App& sub) -> kart::cli::Runner {
-      auto o = std::make_shared<kart::simulation::Options>();
-      sub.add_option("--vehicle", o->vehicle, "vehicle parameters (default profiles/kart/vehicle.yaml)");
-      sub.add_option("--plant", o->plant,
-                     "the simulated kart's own vehicle parameters, where it differs from the stack's (default: "
-                     "--vehicle)");
-      sub.add_option("--set", o->sets,
-                     "override the simulator's config, e.g. --set sim.mount.pitch_deg=2 (repeatable)");
-      sub.add_option("--plant-set", o->plant_sets,
-                     "override the plant, e.g. --plant-set vehicle.steering_lag_s=0.3 (repeatable)");
-      sub.add_option("--config", o->config, "simulator parameters (default profiles/kart/sim.yaml)");
-      sub.add_option("--lidar-config", o->lidar_config, "the driver's LiDAR parameters (for the cut azimuth)");
-      sub.add_option("--can-config", o->can_config, "the driver's CAN parameters (for the database)");
-      sub.add_option("--track", o->track,
-                     "track file (EUFS/FSDS cone CSV, FSSIM YAML, centreline CSV), generated:SEED (kart tracks) or "
-                     "generated-fs:SEED (Formula Student rules); default built-in");
-      sub.add_option("--laps", o->laps, "laps to drive")->capture_default_str()->check(CLI::Range(1, 1000));
-      sub.add_flag("--lockstep", o->lockstep, "wait for the command of each revolution before advancing");
-      sub.add_option("--mode", o->mode, "the planner's mode, for the report")->capture_default_str();
-      sub.add_option("--lidar-to", o->lidar_to, "where the driver listens for VLP-16 packets")->capture_default_str();
-      sub.add_option("--can-bind", o->can_bind, "where the simulated kart listens for CAN frames")->capture_default_str();
-      sub.add_option("--report", o->report, "write the report (JSON) here");
-      sub.add_option("--plot", o->plot, "write the lap picture (PNG) here");
-      sub.add_option("--pcap", o->pcap, "also write the LiDAR packets to this pcap");
-      sub.add_option("--timeout-s", o->timeout_s, "stop after this much wall-clock time");
-      sub.add_option("--max-sim-time-s", o->max_sim_time_s, "end the run after this much simulated time");
-      sub.add_flag("--no-auto-arm", o->no_auto_arm, "do not arm the kart (re-arm request) when it stands latched");
-      sub.add_option("--standstill-end-s", o->standstill_end_s,
-                     "end the run when the kart has stood still this long after moving (0: never; default: config)")
-          ->check(CLI::Range(0.0, 3600.0));
-      sub.add_option("--trace", o->trace,
-                     "write the kart's state every 10 ms of sim time to this CSV (wall clock, pose, speed, command)");
-      kart::cli::add_dds_options(sub, o->dds);
-      sub.footer(kart::sim::run_exit_help());
-      return [o]() -> int { return kart::simulation::run(*o); };
-    }});

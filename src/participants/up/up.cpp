@@ -1,40 +1,19 @@
 // `kart up`: starts the participants as separate processes (driver, perception, planner, and the simulator with
 // --sim), forwards SIGINT/SIGTERM, stops them all cleanly, and says which one died if one does.
+#include "up.hpp"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
 
-#include "command.hpp"
-#include "dds_options.hpp"
-#include "framework/participant.hpp"
-#include "framework/shutdown.hpp"
 #include "kart/common/log.hpp"
 #include "kart/common/method.hpp"
-#include "kart/sim/report.hpp"
 #include "supervisor.hpp"
 
 namespace kart::up {
 namespace {
-
-struct Options {
-  bool sim = false;
-  std::string track;
-  int laps = 1;
-  bool lockstep = false;
-  std::string mode = "fast";
-  std::string with;  // additions to paper mode, passed to perception and the planner
-  std::string report;
-  std::string plot;
-  std::string pcap;
-  std::string vehicle;
-  std::string plant;
-  std::string config_dir;
-  double timeout_s = 0.0;
-  std::vector<std::string> sim_extra;
-  dds::DdsOptions dds;
-};
 
 // The simulator's LiDAR and CAN ports: inside the DDS domain's own port block (7400 + 250 * domain), above the
 // ports its participants use (+0..+31 for a dozen participants; Fast DDS's unicast ports are 7410 + 250 * domain +
@@ -58,14 +37,15 @@ std::vector<std::string> dds_args(const dds::DdsOptions& d) {
 
 std::string self_exe() { return std::filesystem::read_symlink("/proc/self/exe").string(); }
 
-int run(const Options& o) {
+}  // namespace
+
+int run(const Options& o, const dds::StopToken& stop) {
   try {
     (void)method::parse(o.mode, o.with);  // refused here, before any participant starts
   } catch (const std::invalid_argument& e) {
-    throw cli::UsageError(e.what());
+    throw dds::OptionsError(e.what());
   }
-  if (!o.plant.empty() && !o.sim) throw cli::UsageError("--plant is the simulated kart's: it needs --sim");
-  dds::Shutdown::install();
+  if (!o.plant.empty() && !o.sim) throw dds::OptionsError("--plant is the simulated kart's: it needs --sim");
   const std::string exe = self_exe();
   const std::string cfg = o.config_dir.empty() ? dds::profiles_dir() + "/kart" : o.config_dir;
   const std::string vehicle = o.vehicle.empty() ? cfg + "/vehicle.yaml" : o.vehicle;
@@ -136,9 +116,9 @@ int run(const Options& o) {
   }
 
   int code = 0;
-  const auto which = sup.wait_any();
+  const auto which = sup.wait_any(stop);
   if (!which) {
-    const int sig = dds::Shutdown::signal_number();
+    const int sig = stop.signal_number();
     KART_LOG_INFO("up", "stopping all participants (signal %d)", sig);
     sup.stop_all(std::chrono::seconds(5));
     code = 128 + (sig ? sig : SIGTERM);
@@ -165,35 +145,4 @@ int run(const Options& o) {
   return code;
 }
 
-}  // namespace
 }  // namespace kart::up
-
-KART_REGISTER_COMMAND(kart::cli::CommandSpec{
-    "up", "start and supervise the participants (and the simulator with --sim)",
-    [](CLI::App& sub) -> kart::cli::Runner {
-      auto o = std::make_shared<kart::up::Options>();
-      sub.add_flag("--sim", o->sim, "also start the simulator (LiDAR over UDP, the kart over CAN-over-UDP)");
-      sub.add_option("--track", o->track, "track file (EUFS/FSDS CSV, FSSIM YAML, centreline CSV); default: built-in");
-      sub.add_option("--laps", o->laps, "laps to drive before the simulator stops")->capture_default_str()
-          ->check(CLI::Range(1, 1000));
-      sub.add_flag("--lockstep", o->lockstep, "the simulator waits for the command of each revolution");
-      sub.add_option("--mode", o->mode,
-                     "method: paper (the paper's pipeline, no addition) or fast (every addition)")
-          ->capture_default_str()
-          ->check(CLI::IsMember({"paper", "fast"}));
-      sub.add_option("--with", o->with,
-                     "additions to --mode paper, comma-separated, e.g. dead-end-stop,blind-zone-memory or safety");
-      sub.add_option("--report", o->report, "write the lap report (JSON) here");
-      sub.add_option("--plot", o->plot, "write the lap picture (PNG) here");
-      sub.add_option("--pcap", o->pcap, "also write the simulated LiDAR packets to this pcap");
-      sub.add_option("--vehicle", o->vehicle, "vehicle parameters (default: profiles/kart/vehicle.yaml)");
-      sub.add_option("--plant", o->plant,
-                     "with --sim: the simulated kart's own vehicle parameters (default: the stack's --vehicle)");
-      sub.add_option("--config-dir", o->config_dir, "folder with lidar/perception/planner/can/sim.yaml");
-      sub.add_option("--timeout-s", o->timeout_s, "stop the simulation after this much wall-clock time");
-      sub.add_option("--sim-arg", o->sim_extra, "pass an extra argument to `kart sim` (repeatable)");
-      kart::cli::add_dds_options(sub, o->dds);
-      sub.footer(kart::method::help_text() + "With --sim the simulator's exit code is kart up's. " +
-                 kart::sim::run_exit_help());
-      return [o]() -> int { return kart::up::run(*o); };
-    }});

@@ -6,15 +6,14 @@
 // stamped before the waiting one (then it is the late one). A cloud stamped more than --max-cloud-age-s from now is
 // dropped on arrival: neither may take the place of a good cloud (a writer replaying old clouds would otherwise
 // starve the planner of fresh ones).
+#include "perception.hpp"
+
 #include <atomic>
 #include <cmath>
 #include <mutex>
 
-#include "command.hpp"
-#include "dds_options.hpp"
 #include "framework/convert.hpp"
 #include "framework/mailbox.hpp"
-#include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
 #include "kart/common/clock.hpp"
 #include "kart/common/log.hpp"
@@ -28,19 +27,9 @@ constexpr const char* kLog = "perception";
 
 // The odometry is used while its newest state is at most this old (the driver sends it at 50 Hz).
 constexpr std::int64_t kMaxStateAgeNs = 500'000'000;
+}  // namespace
 
-struct Options {
-  std::string vehicle;
-  std::string config;
-  std::string mode;  // empty: from the config
-  std::string with;  // additions to paper mode (method::parse)
-  double max_cloud_age_s = 0.5;
-  bool publish_nonground = false;
-  dds::DdsOptions dds;
-};
-
-int run(const Options& o) {
-  dds::Shutdown::install();
+int run(const Options& o, const dds::StopToken& stop) {
   const std::string dir = dds::profiles_dir() + "/kart/";
   const VehicleParams vehicle = load_vehicle_file(o.vehicle.empty() ? dir + "vehicle.yaml" : o.vehicle);
   perception::PerceptionParams params =
@@ -49,7 +38,7 @@ int run(const Options& o) {
   try {
     how = method::parse(o.mode.empty() ? perception::to_string(params.mode) : o.mode, o.with);
   } catch (const std::invalid_argument& e) {
-    throw cli::UsageError(e.what());
+    throw dds::OptionsError(e.what());
   }
   params.apply(how);
   params.validate();
@@ -109,7 +98,7 @@ int run(const Options& o) {
   kart_bounded::msg::PointCloud2 nonground_msg;
   std::uint64_t frames = 0, bad_layout = 0, degraded = 0, remembered_total = 0, memory_resets = 0;
   std::int64_t last_report_ns = clock::mono_ns(), last_frame_ns = last_report_ns, last_silence_log_ns = 0;
-  while (!dds::Shutdown::requested()) {
+  while (!stop.requested()) {
     if (!box.take(std::chrono::milliseconds(100), msg, id)) {
       // "No data this cycle" is not an error; the loop re-checks for shutdown. A long silence is said (every
       // 5 s), with what the reader is matched to, so that a perception without grids shows whether clouds come.
@@ -183,23 +172,4 @@ int run(const Options& o) {
   return 0;
 }
 
-}  // namespace
 }  // namespace kart::perception_participant
-
-KART_REGISTER_COMMAND(kart::cli::CommandSpec{
-    "perception", "perception participant: cloud in, cost grid out",
-    [](CLI::App& sub) -> kart::cli::Runner {
-      auto o = std::make_shared<kart::perception_participant::Options>();
-      sub.add_option("--vehicle", o->vehicle, "vehicle parameters (default profiles/kart/vehicle.yaml)");
-      sub.add_option("--config", o->config, "perception parameters (default profiles/kart/perception.yaml)");
-      sub.add_option("--mode", o->mode, "override the config's mode: paper or fast")
-          ->check(CLI::IsMember({"paper", "fast"}));
-      sub.add_option("--with", o->with, "additions to --mode paper, comma-separated (see below)");
-      sub.footer(kart::method::help_text());
-      sub.add_option("--max-cloud-age-s", o->max_cloud_age_s, "drop clouds stamped longer ago than this")
-          ->capture_default_str();
-      sub.add_flag("--publish-nonground", o->publish_nonground, "also publish the obstacle points on " +
-                                                                    std::string(kart::dds::topic::kPointsNonGround));
-      kart::cli::add_dds_options(sub, o->dds);
-      return [o]() -> int { return kart::perception_participant::run(*o); };
-    }});

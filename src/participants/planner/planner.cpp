@@ -4,14 +4,13 @@
 // path and the goal. It never derives a command from a grid it rejected (malformed, stale, untrusted): those frames
 // are answered with a controlled stop. When it shuts down it asks the driver to stop. The grids reach its worker
 // (this participant's main thread) through a newest-sample mailbox, as the clouds reach perception's.
+#include "planner.hpp"
+
 #include <cmath>
 #include <mutex>
 
-#include "command.hpp"
-#include "dds_options.hpp"
 #include "framework/convert.hpp"
 #include "framework/mailbox.hpp"
-#include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
 #include "kart/common/clock.hpp"
 #include "kart/common/log.hpp"
@@ -22,18 +21,9 @@ namespace kart::planner_participant {
 namespace {
 using eprosima::fastrtps::rtps::SampleIdentity;
 constexpr const char* kLog = "planner";
+}  // namespace
 
-struct Options {
-  std::string vehicle;
-  std::string config;
-  std::string mode;  // empty: the configuration as it is (fast)
-  std::string with;  // additions to paper mode (method::parse)
-  double max_grid_age_s = -1.0;  // override of the config (lockstep simulation)
-  dds::DdsOptions dds;
-};
-
-int run(const Options& o) {
-  dds::Shutdown::install();
+int run(const Options& o, const dds::StopToken& stop) {
   const std::string dir = dds::profiles_dir() + "/kart/";
   const VehicleParams vehicle = load_vehicle_file(o.vehicle.empty() ? dir + "vehicle.yaml" : o.vehicle);
   planning::PlannerParams params =
@@ -44,7 +34,7 @@ int run(const Options& o) {
   try {
     how = method::parse(o.mode.empty() ? "fast" : o.mode, o.with);
   } catch (const std::invalid_argument& e) {
-    throw cli::UsageError(e.what());
+    throw dds::OptionsError(e.what());
   }
   if (!o.mode.empty()) params.apply(how);  // without --mode, the configuration as it is
   if (o.max_grid_age_s > 0) params.max_grid_age_s = o.max_grid_age_s;
@@ -155,7 +145,7 @@ int run(const Options& o) {
 
   // The counters once every 10 s, also when no grid comes (a long run reads its drop counts from these lines).
   std::int64_t last_counters_ns = clock::mono_ns();
-  while (!dds::Shutdown::requested()) {
+  while (!stop.requested()) {
     if (grids.take(std::chrono::milliseconds(200), m, source)) plan();
     const std::int64_t mono = clock::mono_ns();
     if (mono - last_counters_ns < 10'000'000'000LL) continue;
@@ -169,32 +159,16 @@ int run(const Options& o) {
                   static_cast<unsigned long long>(grids.dropped()));
   }
   // Going away: tell the driver to brake now rather than let its watchdog notice the silence.
-  kart_msgs::msg::DriverRequest stop;
-  stop.header().stamp(dds::to_time(clock::wall_ns()));
-  stop.kind(kart_msgs::msg::DriverRequest_Constants::STOP);
-  stop.requested_by("kart_planner");
-  stop.reason("planner shutting down");
-  request_writer.write(stop);
+  kart_msgs::msg::DriverRequest stop_request;
+  stop_request.header().stamp(dds::to_time(clock::wall_ns()));
+  stop_request.kind(kart_msgs::msg::DriverRequest_Constants::STOP);
+  stop_request.requested_by("kart_planner");
+  stop_request.reason("planner shutting down");
+  request_writer.write(stop_request);
   KART_LOG_INFO(kLog, "stopping after %llu frames; asked the driver to stop", static_cast<unsigned long long>(frames));
   (void)grid_reader;
   (void)state_reader;
   return 0;
 }
 
-}  // namespace
 }  // namespace kart::planner_participant
-
-KART_REGISTER_COMMAND(kart::cli::CommandSpec{
-    "planner", "planning/control participant: cost grid in, drive command out",
-    [](CLI::App& sub) -> kart::cli::Runner {
-      auto o = std::make_shared<kart::planner_participant::Options>();
-      sub.add_option("--vehicle", o->vehicle, "vehicle parameters (default profiles/kart/vehicle.yaml)");
-      sub.add_option("--config", o->config, "planner parameters (default profiles/kart/planner.yaml)");
-      sub.add_option("--mode", o->mode, "method, overriding the config: paper or fast")
-          ->check(CLI::IsMember({"paper", "fast"}));
-      sub.add_option("--with", o->with, "additions to --mode paper, comma-separated (see below)");
-      sub.footer(kart::method::help_text());
-      sub.add_option("--max-grid-age-s", o->max_grid_age_s, "override the oldest grid a command may come from");
-      kart::cli::add_dds_options(sub, o->dds);
-      return [o]() -> int { return kart::planner_participant::run(*o); };
-    }});

@@ -1,29 +1,19 @@
 // `kart request rearm|stop`: what an operator sends to the driver. A re-arm names the trip count the driver
 // reports in rt/kart/vehicle/state, so it is read from there first; the driver still applies its own rule
 // (standstill, fresh commands). A stop brakes the kart to a standstill and latches it.
+#include "request.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
 
-#include "command.hpp"
-#include "dds_options.hpp"
 #include "framework/convert.hpp"
-#include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
 #include "kart/common/clock.hpp"
 
 namespace kart::dds {
-namespace {
 
-struct RequestOptions {
-  std::string kind;
-  std::string reason = "operator request";
-  double timeout_s = 10.0;
-  DdsOptions dds;
-};
-
-int run_request(const RequestOptions& o) {
-  Shutdown::install();
+int run_request(const RequestOptions& o, const StopToken& stop) {
   Participant p(o.dds, "kart_request");
   auto writer = p.make_writer(kDriverRequestTopic);
   std::atomic<std::int64_t> trips{-1};
@@ -40,7 +30,7 @@ int run_request(const RequestOptions& o) {
   }
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   if (o.kind == "rearm") {
-    while (trips.load() < 0 && std::chrono::steady_clock::now() < deadline) Shutdown::wait_for(std::chrono::milliseconds(20));
+    while (trips.load() < 0 && std::chrono::steady_clock::now() < deadline) stop.wait_for(std::chrono::milliseconds(20));
     if (trips.load() < 0) {
       std::fprintf(stderr, "kart request: no vehicle state from the driver: cannot name its trip count\n");
       return 3;
@@ -70,16 +60,4 @@ int run_request(const RequestOptions& o) {
   return 0;
 }
 
-}  // namespace
 }  // namespace kart::dds
-
-KART_REGISTER_COMMAND(kart::cli::CommandSpec{
-    "request", "ask the driver to stop (and latch) or to re-arm after a stop",
-    [](CLI::App& sub) -> kart::cli::Runner {
-      auto o = std::make_shared<kart::dds::RequestOptions>();
-      sub.add_option("kind", o->kind, "stop or rearm")->required()->check(CLI::IsMember({"stop", "rearm"}));
-      sub.add_option("--reason", o->reason, "logged by the driver")->capture_default_str();
-      sub.add_option("--timeout-s", o->timeout_s, "wait this long for the driver")->capture_default_str();
-      kart::cli::add_dds_options(sub, o->dds);
-      return [o]() -> int { return kart::dds::run_request(*o); };
-    }});

@@ -4,6 +4,8 @@
 // For fault tests on rt/kart/cmd: `echo --record FILE` writes every command (content, stamp and the cloud it was
 // derived from) as a JSON line, and `pub --replay FILE` sends them again, with their old stamps or restamped
 // (--stamp-offset-s) and with their source sequence shifted (--source-seq-offset), as a replay or a forgery would.
+#include "topic.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -20,10 +22,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "command.hpp"
-#include "dds_options.hpp"
 #include "framework/convert.hpp"
-#include "framework/shutdown.hpp"
 #include "framework/topics.hpp"
 #include "kart/common/clock.hpp"
 
@@ -198,23 +197,6 @@ void fill(kart_msgs::msg::DriverRequest& m, int i, std::size_t) {
   m.reason("test sample");
 }
 
-struct Options {
-  std::string topic;
-  int count = 5;
-  std::size_t size = 1000;
-  double rate_hz = 10.0;
-  int wait_readers = 1;
-  bool go_on_stdin = false;
-  bool ros_types = false;
-  bool live = false;
-  double timeout_s = 30.0;
-  std::string record;                    // echo: write the commands received here (rt/kart/cmd)
-  std::string replay;                    // pub: send the commands recorded here (rt/kart/cmd)
-  std::optional<double> stamp_offset_s;  // pub: stamp each sample at wall-clock now plus this
-  std::int64_t source_seq_offset = 0;    // pub --replay: shift the source sequence by this
-  DdsOptions dds;
-};
-
 // One recorded command: what the planner sent and which cloud it named (its related sample identity).
 struct RecordedCommand {
   ackermann_msgs::msg::AckermannDriveStamped msg;
@@ -259,14 +241,14 @@ class RecordLine {
     try {
       j_ = nlohmann::json::parse(text);
     } catch (const nlohmann::json::parse_error& e) {
-      throw cli::UsageError(where_ + "not JSON: " + e.what());
+      throw OptionsError(where_ + "not JSON: " + e.what());
     }
-    if (!j_.is_object()) throw cli::UsageError(where_ + "not a JSON object: " + clipped(j_));
+    if (!j_.is_object()) throw OptionsError(where_ + "not a JSON object: " + clipped(j_));
   }
 
   const nlohmann::json& at(const char* key) const {
     const auto it = j_.find(key);
-    if (it == j_.end()) throw cli::UsageError(where_ + "no \"" + key + "\" in the line");
+    if (it == j_.end()) throw OptionsError(where_ + "no \"" + key + "\" in the line");
     return *it;
   }
   bool has(const char* key) const { return j_.contains(key); }
@@ -275,21 +257,21 @@ class RecordLine {
   float real(const char* key) const {
     const auto& v = at(key);
     if (v.is_null()) return std::numeric_limits<float>::quiet_NaN();
-    if (!v.is_number()) throw cli::UsageError(where_ + "\"" + key + "\" is not a number: " + clipped(v));
+    if (!v.is_number()) throw OptionsError(where_ + "\"" + key + "\" is not a number: " + clipped(v));
     return static_cast<float>(v.get<double>());
   }
   template <typename Int>
   Int integer(const char* key) const {
     const auto& v = at(key);
-    if (!v.is_number_integer()) throw cli::UsageError(where_ + "\"" + key + "\" is not an integer: " + clipped(v));
+    if (!v.is_number_integer()) throw OptionsError(where_ + "\"" + key + "\" is not an integer: " + clipped(v));
     if (v.is_number_unsigned() ? v.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<Int>::max())
                                : v.get<std::int64_t>() < static_cast<std::int64_t>(std::numeric_limits<Int>::min()))
-      throw cli::UsageError(where_ + "\"" + key + "\" is out of range: " + clipped(v));
+      throw OptionsError(where_ + "\"" + key + "\" is out of range: " + clipped(v));
     return v.get<Int>();
   }
   std::string text(const char* key) const {
     const auto& v = at(key);
-    if (!v.is_string()) throw cli::UsageError(where_ + "\"" + key + "\" is not a string: " + clipped(v));
+    if (!v.is_string()) throw OptionsError(where_ + "\"" + key + "\" is not a string: " + clipped(v));
     return v.get<std::string>();
   }
 
@@ -304,7 +286,7 @@ class RecordLine {
 
 std::vector<RecordedCommand> load_recording(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw cli::UsageError("cannot read the recording '" + path + "'");
+  if (!in) throw OptionsError("cannot read the recording '" + path + "'");
   std::vector<RecordedCommand> out;
   std::string line;
   for (int n = 1; std::getline(in, line); ++n) {
@@ -315,7 +297,7 @@ std::vector<RecordedCommand> load_recording(const std::string& path) {
     eprosima::fastrtps::rtps::GUID_t writer;
     g >> writer;
     if (g.fail() || writer == eprosima::fastrtps::rtps::c_Guid_Unknown)
-      throw cli::UsageError(path + ":" + std::to_string(n) + ": \"source\" is not a GUID: '" + guid + "'");
+      throw OptionsError(path + ":" + std::to_string(n) + ": \"source\" is not a GUID: '" + guid + "'");
     RecordedCommand r;
     r.source.writer_guid(writer);
     r.source.sequence_number(eprosima::fastrtps::rtps::SequenceNumber_t(rec.integer<std::uint64_t>("source_seq")));
@@ -328,7 +310,7 @@ std::vector<RecordedCommand> load_recording(const std::string& path) {
     r.msg.drive().jerk(rec.real("jerk"));
     out.push_back(std::move(r));
   }
-  if (out.empty()) throw cli::UsageError("the recording '" + path + "' holds no command");
+  if (out.empty()) throw OptionsError("the recording '" + path + "' holds no command");
   return out;
 }
 
@@ -348,7 +330,7 @@ void print_matched(const std::string& topic, const char* endpoints, int n) {
 }
 
 template <typename Traits>
-int publish(Participant& p, const Options& o, const TopicSpec<Traits>& spec) {
+int publish(Participant& p, const TopicOptions& o, const TopicSpec<Traits>& spec, const StopToken& stop) {
   std::vector<RecordedCommand> recording;
   if constexpr (std::is_same_v<typename Traits::Type, ackermann_msgs::msg::AckermannDriveStamped>) {
     if (!o.replay.empty()) recording = load_recording(o.replay);
@@ -370,7 +352,7 @@ int publish(Participant& p, const Options& o, const TopicSpec<Traits>& spec) {
   typename Traits::Type msg;
   const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / o.rate_hz));
   auto next = std::chrono::steady_clock::now();
-  for (int i = 0; (count <= 0 || i < count) && !Shutdown::requested(); ++i) {  // 0: until stopped
+  for (int i = 0; (count <= 0 || i < count) && !stop.requested(); ++i) {  // 0: until stopped
     fill(msg, i, o.size);
     bool ok;
     if constexpr (std::is_same_v<typename Traits::Type, ackermann_msgs::msg::AckermannDriveStamped>) {
@@ -403,13 +385,13 @@ int publish(Participant& p, const Options& o, const TopicSpec<Traits>& spec) {
     }
     print_line("sent", o.topic, i, from_time(msg.header().stamp()), n, d.hex());
     next += period;
-    Shutdown::wait_for(next - std::chrono::steady_clock::now());
+    stop.wait_for(next - std::chrono::steady_clock::now());
   }
   return 0;
 }
 
 template <typename Traits>
-int echo(Participant& p, const Options& o, const TopicSpec<Traits>& spec) {
+int echo(Participant& p, const TopicOptions& o, const TopicSpec<Traits>& spec, const StopToken& stop) {
   std::atomic<int> received{0};
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> record{nullptr, &std::fclose};
   if (!o.record.empty()) {
@@ -429,16 +411,16 @@ int echo(Participant& p, const Options& o, const TopicSpec<Traits>& spec) {
     const std::size_t n = digest_of(d, m);
     const int i = received.fetch_add(1);
     if (i < o.count || o.count <= 0) print_line("received", o.topic, i, from_time(m.header().stamp()), n, d.hex());
-    if (o.count > 0 && i + 1 >= o.count) Shutdown::request();
+    if (o.count > 0 && i + 1 >= o.count) stop.request();
   });
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<int>(o.timeout_s * 1000));
   bool announced = false;
-  while (!Shutdown::requested() && std::chrono::steady_clock::now() < deadline) {
+  while (!stop.requested() && std::chrono::steady_clock::now() < deadline) {
     if (!announced && reader.matched() > 0) {
       print_matched(o.topic, "writers", reader.matched());
       announced = true;
     }
-    Shutdown::wait_for(std::chrono::milliseconds(announced ? 100 : 5));
+    stop.wait_for(std::chrono::milliseconds(announced ? 100 : 5));
   }
   if (o.count > 0 && received.load() < o.count) {
     std::fprintf(stderr, "kart topic echo: %d of %d samples on %s within %.1f s\n", received.load(), o.count,
@@ -448,71 +430,30 @@ int echo(Participant& p, const Options& o, const TopicSpec<Traits>& spec) {
   return 0;
 }
 
-template <bool Pub>
-int run(const Options& o) {
-  Shutdown::install();
-  Participant p(o.dds, Pub ? "kart_topic_pub" : "kart_topic_echo");
+}  // namespace
+
+int run_topic(const TopicOptions& o, bool pub, const StopToken& stop) {
+  Participant p(o.dds, pub ? "kart_topic_pub" : "kart_topic_echo");
   const std::string& t = o.topic;
   if ((!o.record.empty() || !o.replay.empty()) && t != topic::kCmd)
-    throw cli::UsageError(std::string("--record and --replay are for ") + topic::kCmd + " only");
+    throw OptionsError(std::string("--record and --replay are for ") + topic::kCmd + " only");
   if (o.source_seq_offset != 0 && o.replay.empty())
-    throw cli::UsageError("--source-seq-offset shifts the sources of a --replay");
-  if (!o.replay.empty() && o.live) throw cli::UsageError("--replay and --live do not go together");
+    throw OptionsError("--source-seq-offset shifts the sources of a --replay");
+  if (!o.replay.empty() && o.live) throw OptionsError("--replay and --live do not go together");
   int code = 0;
   // A ROS 2 tool reads the large topics with the unbounded types.
-  if (o.ros_types && !Pub && with_topic(kRosTopics, t, [&](const auto& spec) { code = echo(p, o, spec); }))
+  if (o.ros_types && !pub && with_topic(kRosTopics, t, [&](const auto& spec) { code = echo(p, o, spec, stop); }))
     return code;
-  if (with_topic(kKartTopics, t, [&](const auto& spec) { code = Pub ? publish(p, o, spec) : echo(p, o, spec); }))
+  if (with_topic(kKartTopics, t,
+                 [&](const auto& spec) { code = pub ? publish(p, o, spec, stop) : echo(p, o, spec, stop); }))
     return code;
-  throw cli::UsageError("unknown topic '" + t + "' (kart topic list shows the topics)");
+  throw OptionsError("unknown topic '" + t + "' (kart topic list shows the topics)");
 }
 
-// The topics and their type names, by name.
 std::map<std::string, std::string> topic_list() {
   std::map<std::string, std::string> out;
   for_each_topic(kKartTopics, [&](const auto& spec) { out.emplace(spec.name, spec.type_name); });
   return out;
 }
 
-}  // namespace
 }  // namespace kart::dds
-
-KART_REGISTER_COMMAND(kart::cli::CommandSpec{
-    "topic", "publish test samples on a kart topic, print what arrives, or list the topics",
-    [](CLI::App& sub) -> kart::cli::Runner {
-      auto o = std::make_shared<kart::dds::Options>();
-      sub.require_subcommand(1);
-      auto* pub = sub.add_subcommand("pub", "publish deterministic test samples and print their digests");
-      auto* echo = sub.add_subcommand("echo", "print one JSON line (stamp, size, digest) per sample received");
-      auto* list = sub.add_subcommand("list", "list the kart's topics and their DDS type names");
-      for (auto* s : {pub, echo}) {
-        s->add_option("topic", o->topic, "DDS topic name, e.g. rt/kart/cmd")->required();
-        s->add_option("--count", o->count, "samples to send / to wait for (0: until stopped)")->capture_default_str();
-        s->add_option("--timeout-s", o->timeout_s, "give up after this long")->capture_default_str();
-        kart::cli::add_dds_options(*s, o->dds);
-      }
-      pub->add_option("--size", o->size, "points (cloud), cells (grid) or poses (path) per sample")->capture_default_str();
-      pub->add_option("--rate-hz", o->rate_hz, "publishing rate")->capture_default_str()->check(CLI::Range(0.1, 10000.0));
-      pub->add_option("--wait-readers", o->wait_readers, "wait for this many readers first")->capture_default_str();
-      pub->add_flag("--go-on-stdin", o->go_on_stdin, "after the readers matched, wait for a line on stdin");
-      pub->add_option("--replay", o->replay,
-                      "send the commands recorded by `echo --record` (rt/kart/cmd; --count 0 sends them all)");
-      pub->add_option("--stamp-offset-s", o->stamp_offset_s,
-                      "stamp each sample at wall-clock now plus this (negative: in the past); default: the test "
-                      "stamps, or the recorded ones with --replay");
-      pub->add_option("--source-seq-offset", o->source_seq_offset,
-                      "with --replay: shift the cloud sequence each command names by this (a wrong frame counter)");
-      echo->add_option("--record", o->record,
-                       "write each command received (content, stamp, source cloud) to this file (rt/kart/cmd)");
-      pub->add_flag("--live", o->live,
-                    "stamp samples with the current time and name a related sample numbered 1, 2, ... (what a "
-                    "driver needs to accept commands)");
-      echo->add_flag("--ros-types", o->ros_types, "read with the unbounded ROS-shaped types, as a ROS 2 tool would");
-      return [o, pub, list]() -> int {
-        if (list->parsed()) {
-          for (const auto& [t, type] : kart::dds::topic_list()) std::printf("%-32s %s\n", t.c_str(), type.c_str());
-          return 0;
-        }
-        return pub->parsed() ? kart::dds::run<true>(*o) : kart::dds::run<false>(*o);
-      };
-    }});
