@@ -65,6 +65,11 @@ struct CostBlur::Impl {
   double resolution_m;
   int lidar_row, lidar_col;
   cv::Mat occupancy_f, neighbours, coarse, coarse_blurred, padded, blurred;
+  // Storage for the coarse and padded grids at their largest (coarsening factor 2 for the coarse ones, the largest
+  // factor for the padded one): each frame's Mats are views of the size its factor needs, so a factor that changes
+  // from frame to frame never frees and allocates them again. Reallocated, a padded grid (about 320 KiB) left the
+  // heap's resident size a step higher minutes into a run.
+  std::vector<float> coarse_store, coarse_blurred_store, padded_store;
   cv::Mat labels, stats, centroids;
   std::array<Cone, kMaxCones> cones{};
   std::array<int, kMaxCones> side{};
@@ -376,7 +381,8 @@ void CostBlur::Impl::blur(const std::vector<std::uint32_t>& occupied, double sig
   const double sx = std::sqrt(std::max(sigma_across_cells * sigma_across_cells - extra, 0.25)) / f;
   const double sy = std::sqrt(std::max(sigma_along_cells * sigma_along_cells - extra, 0.25)) / f;
   const int coarse_rows = (rows + f - 1) / f, coarse_cols = (cols + f - 1) / f;
-  coarse.create(coarse_rows, coarse_cols, CV_32F);
+  coarse = cv::Mat(coarse_rows, coarse_cols, CV_32F, coarse_store.data());
+  coarse_blurred = cv::Mat(coarse_rows, coarse_cols, CV_32F, coarse_blurred_store.data());
   coarse.setTo(0.f);
   const float inv_area = 1.f / static_cast<float>(f * f);
   for (std::size_t k = 0; k < occupied.size(); ++k) {
@@ -387,6 +393,7 @@ void CostBlur::Impl::blur(const std::vector<std::uint32_t>& occupied, double sig
   if (coarse_rows * f == rows && coarse_cols * f == cols) {
     cv::resize(coarse_blurred, blurred, cv::Size(cols, rows), 0, 0, cv::INTER_LINEAR);
   } else {
+    padded = cv::Mat(coarse_rows * f, coarse_cols * f, CV_32F, padded_store.data());
     cv::resize(coarse_blurred, padded, cv::Size(coarse_cols * f, coarse_rows * f), 0, 0, cv::INTER_LINEAR);
     padded(cv::Rect(0, 0, cols, rows)).copyTo(blurred);
   }
@@ -402,6 +409,21 @@ CostBlur::CostBlur(const BlurParams& params, int rows, int cols, double resoluti
   impl_->lidar_col = lidar_col;
   impl_->occupancy_f.create(rows, cols, CV_32F);
   impl_->blurred.create(rows, cols, CV_32F);
+  const int largest_f = std::max(1, params.max_downsample);
+  const std::size_t coarse_cells = static_cast<std::size_t>((rows + 1) / 2) * static_cast<std::size_t>((cols + 1) / 2);
+  impl_->coarse_store.assign(coarse_cells, 0.f);
+  impl_->coarse_blurred_store.assign(coarse_cells, 0.f);
+  // The padded grid at any factor up to the largest: (rows + f - 1) / f * f <= rows + f - 1.
+  // The per-cell lists at their largest (every cell occupied, and the cells of every link: two per cone, each at
+  // most link_pair_max_m long), so that a frame with more occupied cells than any before does not move them.
+  const std::size_t cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
+  const std::size_t link_cells = static_cast<std::size_t>(kMaxCones) * 2 *
+                                 static_cast<std::size_t>(std::ceil(params.link_pair_max_m / resolution_m) + 2);
+  impl_->weights.reserve(cells + link_cells);
+  impl_->linked_cells.reserve(cells + link_cells);
+  impl_->linked_weights.reserve(cells + link_cells);
+  const std::size_t padded_rows = static_cast<std::size_t>(rows + largest_f - 1);
+  impl_->padded_store.assign(padded_rows * static_cast<std::size_t>(cols + largest_f - 1), 0.f);
 
 }
 

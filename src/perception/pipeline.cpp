@@ -16,6 +16,11 @@ namespace {
 constexpr const char* kLog = "perception";
 // Frames a previous plane stays usable as the fallback when the ground is not found (1 s at 10 Hz).
 constexpr int kPlaneFallbackFrames = 10;
+/// Points the per-point buffers hold from the start: a VLP-16 revolution at its slowest rotation (300 rpm, 5 Hz)
+/// with a single return, 300,000 points/s / 5. Grown to each new largest cloud instead, they moved, and the heap's
+/// resident size rose in steps long after the start (a 312 KiB step 3.5 minutes into a lockstep soak); a
+/// reservation costs address space, not memory, until the points are there. Larger clouds still work.
+constexpr std::size_t kReservedPoints = 60000;
 // Seconds per revolution until a cloud's point times measure it: a VLP-16 at its default 600 rpm.
 constexpr double kDefaultScanPeriodS = 0.1;
 // Registration corrections below a quarter cell and this turn are the cells' quantisation (register_memory).
@@ -101,6 +106,16 @@ struct Pipeline::Impl {
     for (auto* v : {&remembered_age, &carried_age, &next_age}) v->reserve(cells);
     for (auto* v : {&remembered_hits, &carried_hits, &next_hits}) v->reserve(cells);
     seen_index.assign(static_cast<std::size_t>(rows) * cols, -1);
+    points.reserve(kReservedPoints);
+    source.reserve(kReservedPoints);
+    inlier_mask.reserve(kReservedPoints);
+    cls.reserve(kReservedPoints);
+    heights.reserve(kReservedPoints);
+    obstacle_order.reserve(kReservedPoints);
+    obstacle_cells.reserve(kReservedPoints);
+    labels.reserve(kReservedPoints);
+    non_ground.points.reserve(kReservedPoints);
+    occupied.reserve(static_cast<std::size_t>(rows) * cols);
   }
 
   Eigen::Isometry3d mount() const {
