@@ -67,8 +67,7 @@ struct CostBlur::Impl {
   cv::Mat occupancy_f, neighbours, coarse, coarse_blurred, padded, blurred;
   // Storage for the coarse and padded grids at their largest (coarsening factor 2 for the coarse ones, the largest
   // factor for the padded one): each frame's Mats are views of the size its factor needs, so a factor that changes
-  // from frame to frame never frees and allocates them again. Reallocated, a padded grid (about 320 KiB) left the
-  // heap's resident size a step higher minutes into a run.
+  // from frame to frame never frees and allocates them (about 320 KiB for the padded one) again.
   std::vector<float> coarse_store, coarse_blurred_store, padded_store;
   cv::Mat labels, stats, centroids;
   std::array<Cone, kMaxCones> cones{};
@@ -413,7 +412,6 @@ CostBlur::CostBlur(const BlurParams& params, int rows, int cols, double resoluti
   const std::size_t coarse_cells = static_cast<std::size_t>((rows + 1) / 2) * static_cast<std::size_t>((cols + 1) / 2);
   impl_->coarse_store.assign(coarse_cells, 0.f);
   impl_->coarse_blurred_store.assign(coarse_cells, 0.f);
-  // The padded grid at any factor up to the largest: (rows + f - 1) / f * f <= rows + f - 1.
   // The per-cell lists at their largest (every cell occupied, and the cells of every link: two per cone, each at
   // most link_pair_max_m long), so that a frame with more occupied cells than any before does not move them.
   const std::size_t cells = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
@@ -422,6 +420,7 @@ CostBlur::CostBlur(const BlurParams& params, int rows, int cols, double resoluti
   impl_->weights.reserve(cells + link_cells);
   impl_->linked_cells.reserve(cells + link_cells);
   impl_->linked_weights.reserve(cells + link_cells);
+  // The padded grid at any factor up to the largest: (rows + f - 1) / f * f <= rows + f - 1.
   const std::size_t padded_rows = static_cast<std::size_t>(rows + largest_f - 1);
   impl_->padded_store.assign(padded_rows * static_cast<std::size_t>(cols + largest_f - 1), 0.f);
 

@@ -17,9 +17,9 @@ constexpr const char* kLog = "perception";
 // Frames a previous plane stays usable as the fallback when the ground is not found (1 s at 10 Hz).
 constexpr int kPlaneFallbackFrames = 10;
 /// Points the per-point buffers hold from the start: a VLP-16 revolution at its slowest rotation (300 rpm, 5 Hz)
-/// with a single return, 300,000 points/s / 5. Grown to each new largest cloud instead, they moved, and the heap's
-/// resident size rose in steps long after the start (a 312 KiB step 3.5 minutes into a lockstep soak); a
-/// reservation costs address space, not memory, until the points are there. Larger clouds still work.
+/// with a single return, 300,000 points/s / 5 (the participants' cloud messages use the same bound,
+/// dds::kReservedCloudPoints). Grown to each new largest cloud instead, they move; a reservation costs address
+/// space, not memory, until the points are there. Larger clouds still work.
 constexpr std::size_t kReservedPoints = 60000;
 // Seconds per revolution until a cloud's point times measure it: a VLP-16 at its default 600 rpm.
 constexpr double kDefaultScanPeriodS = 0.1;

@@ -81,7 +81,7 @@ GuardResult FootprintGuard::check(const CostGrid& grid, double pursuit_steering_
   const double v2 = speed_mps * speed_mps;
   const double max_steer = vehicle_.max_steering_rad;
   const int n = params_.steering_candidates;
-  double clear_angle = 0.0, clear_dev = 1e9, room_angle = 0.0, room_dev = 1e9;
+  double clear_angle = 0.0, clear_dev = 1e9, room_angle = 0.0, room_dev = 1e9, room_free = 0.0;
   double most = r.pursuit_free_m, most_angle = pursuit_steering_rad, most_dev = 0.0;
   for (int k = 0; k < n; ++k) {
     const double delta = -max_steer + 2.0 * max_steer * k / (n - 1);
@@ -91,21 +91,23 @@ GuardResult FootprintGuard::check(const CostGrid& grid, double pursuit_steering_
     if (dev > params_.max_deviation_rad) continue;
     const double free = free_travel(grid, delta, horizon);
     if (free >= horizon && dev < clear_dev) clear_angle = delta, clear_dev = dev;
-    if (free >= need && dev < room_dev) room_angle = delta, room_dev = dev;
+    if (free >= need && dev < room_dev) room_angle = delta, room_dev = dev, room_free = free;
     if (free > most + 1e-9 || (std::fabs(free - most) <= 1e-9 && dev < most_dev))
       most = free, most_angle = delta, most_dev = dev;
   }
   if (clear_dev < 1e9) {
     r.steering_rad = clear_angle;
+    r.free_m = horizon;
   } else if (r.pursuit_free_m >= need) {
     return r;  // room to stop on the pursuit's own arc, and no clear way: the speed sees to the rest
   } else if (room_dev < 1e9) {
     r.steering_rad = room_angle;
+    r.free_m = room_free;
   } else {
     r.steering_rad = most_angle;
+    r.free_m = most;
   }
   r.steered = r.steering_rad != pursuit_steering_rad;
-  r.free_m = r.steered ? free_travel(grid, r.steering_rad, horizon) : r.pursuit_free_m;
   return r;
 }
 
