@@ -86,5 +86,6 @@ perception:
     link_max_m: 4.0              # and than 4 m
     link_pair_max_m: 5.5         # and a cone to the two on nearly opposite sides of it (its boundary's
     link_pair_min_angle_deg: 120 # neighbours) within 5.5 m, the largest Formula Student spacing with a margin
-    link_cost: 99                # a link tops the middle of its gap up to this cost (no more than is missing);
-                                 #   99, under a cone's saturated 100: the footprint guard tells cones from links
+    link_cost: 100               # a link tops the middle of its gap up to this cost (no more than is missing);
+                                 #   with the footprint guard all of the blur stops at 99, and 100 is only a
+                                 #   cone's cells and the one-cell line joining two cones of a boundary

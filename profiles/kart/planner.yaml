@@ -47,7 +47,7 @@ planner:
     forward_region_half_width_m: 3.0
   footprint_guard:               # the kart's body swept along the steering's arc, up to the pursuit's lookahead
     enabled: true
-    obstacle_cost: 100           # a cone's saturated core (links are drawn at 99, perception.yaml); not unknown cells
+    obstacle_cost: 100           # perception's marks: a cone's cells and the line joining two cones of a boundary
     clearance_m: 0.05            # the 1.8 x 1.2 m body grown by this on every side
     step_m: 0.1
     min_horizon_m: 2.0

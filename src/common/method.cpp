@@ -51,7 +51,8 @@ const char* description(Addition a) {
     case Addition::dead_end_stop: return "planner: a controlled stop before a blocked path (wall, upside-down U)";
     case Addition::grid_checks: return "planner: stop on an empty, degraded or mostly unknown grid, or no boundary";
     case Addition::confirmed_corridor: return "planner: speed that stops short of where a boundary is not seen on both sides";
-    case Addition::footprint_guard: return "planner: the body swept along the steering's arc; another angle or a stop before a cone";
+    case Addition::footprint_guard: return "perception marks the obstacles' own cells; the planner sweeps the body along the steering's arc "
+             "against them: another angle or a stop before it touches one";
   }
   return "?";
 }

@@ -88,6 +88,7 @@ struct CostBlur::Impl {
   std::vector<float> linked_weights;
   /// Links of the boundary-pair rule alone (row0, col0, row1, col1 in cells): drawn on the cost after the blur.
   std::vector<cv::Vec4d> thin_links;
+  std::vector<cv::Vec4d> all_links;   // every link, centroid to centroid (row, col, row, col), for the obstacles' marks
 
   TrackEstimate estimate(const cv::Mat& occ8);
   int add_links(const cv::Mat& occ8, const std::vector<std::uint32_t>& occupied, double max_link_m, double sx,
@@ -221,6 +222,7 @@ TrackEstimate CostBlur::Impl::estimate(const cv::Mat& occ8) {
 int CostBlur::Impl::add_links(const cv::Mat& occ8, const std::vector<std::uint32_t>& occupied, double max_link_m,
                               double sx, double sy) {
   thin_links.clear();
+  all_links.clear();
   linked_cells.assign(occupied.begin(), occupied.end());
   linked_weights.assign(weights.begin(), weights.end());
   const int n_labels = cv::connectedComponentsWithStats(occ8, all_labels, all_stats, all_centroids, 8, CV_32S);
@@ -326,6 +328,7 @@ int CostBlur::Impl::add_links(const cv::Mat& occ8, const std::vector<std::uint32
       const double lr = grid_cones[j].fwd_m - grid_cones[i].fwd_m, lc = grid_cones[j].left_m - grid_cones[i].left_m;
       const bool short_enough = lr * lr + lc * lc <= max_cells * max_cells;
       if (!(near_pair && short_enough) && !pair_link(i, j) && !pair_link(j, i)) continue;
+      all_links.push_back({grid_cones[i].fwd_m, grid_cones[i].left_m, grid_cones[j].fwd_m, grid_cones[j].left_m});
       if (!(near_pair && short_enough)) {
         // A pair link may run across the rows at any spacing up to 5.5 m: blurred with the kernel's width along
         // the rows (2 m and more at a 5 m spacing) it would be a wall as thick as that and close a 3-5 m corridor
@@ -420,10 +423,12 @@ CostBlur::CostBlur(const BlurParams& params, int rows, int cols, double resoluti
   impl_->weights.reserve(cells + link_cells);
   impl_->linked_cells.reserve(cells + link_cells);
   impl_->linked_weights.reserve(cells + link_cells);
+  // A cone joins its nearest two and its boundary pair at most.
+  impl_->thin_links.reserve(static_cast<std::size_t>(kMaxCones) * 4);
+  impl_->all_links.reserve(static_cast<std::size_t>(kMaxCones) * 4);
   // The padded grid at any factor up to the largest: (rows + f - 1) / f * f <= rows + f - 1.
   const std::size_t padded_rows = static_cast<std::size_t>(rows + largest_f - 1);
   impl_->padded_store.assign(padded_rows * static_cast<std::size_t>(cols + largest_f - 1), 0.f);
-
 }
 
 CostBlur::~CostBlur() = default;
@@ -485,6 +490,7 @@ void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_
     std::fill(m.weights.begin(), m.weights.end(), 1.f);
   }
   m.thin_links.clear();
+  m.all_links.clear();
   if (auto_tune && switches.links && p.link_cones) {
     const double max_link_m = std::min({p.link_spacing_gain * result.cone_spacing_m,
                                         p.link_width_fraction * result.track_width_m, p.link_max_m});
@@ -515,20 +521,38 @@ void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_
                cv::Point(static_cast<int>(std::lround(l[3])), static_cast<int>(std::lround(l[2]))), cv::Scalar(value),
                thickness, cv::LINE_8);
   }
-  if (!switches.valley || p.valley_cost <= 0.0) return;
-  // The valley term: a wide isotropic blur. A cone's weight (1 with normalisation) peaks at g; a line of cones
-  // `s` apart sums to about g * sqrt(2 pi) * sigma / s at the line, which is made valley_cost.
-  const double sv_m = std::clamp(p.valley_gain * result.track_width_m, p.sigma_min_m, 4.0);
-  const double sv = sv_m / m.resolution_m;
-  m.blur(occupied, sv, sv);
-  const double per_cone = p.valley_cost * result.cone_spacing_m / (std::sqrt(kTwoPi) * sv_m);
-  const float gain_v = static_cast<float>(per_cone * kTwoPi * sv * sv);
-  for (int r = 0; r < m.rows; ++r) {
-    const float* src = m.blurred.ptr<float>(r);
-    std::int8_t* dst = cost_out + static_cast<std::size_t>(r) * m.cols;
-    for (int c = 0; c < m.cols; ++c) {
-      const float v = std::min(100.f, static_cast<float>(dst[c]) + std::max(0.f, src[c] * gain_v) + 0.5f);
-      dst[c] = static_cast<std::int8_t>(v);
+  if (switches.valley && p.valley_cost > 0.0) {
+    // The valley term: a wide isotropic blur. A cone's weight (1 with normalisation) peaks at g; a line of cones
+    // `s` apart sums to about g * sqrt(2 pi) * sigma / s at the line, which is made valley_cost.
+    const double sv_m = std::clamp(p.valley_gain * result.track_width_m, p.sigma_min_m, 4.0);
+    const double sv = sv_m / m.resolution_m;
+    m.blur(occupied, sv, sv);
+    const double per_cone = p.valley_cost * result.cone_spacing_m / (std::sqrt(kTwoPi) * sv_m);
+    const float gain_v = static_cast<float>(per_cone * kTwoPi * sv * sv);
+    for (int r = 0; r < m.rows; ++r) {
+      const float* src = m.blurred.ptr<float>(r);
+      std::int8_t* dst = cost_out + static_cast<std::size_t>(r) * m.cols;
+      for (int c = 0; c < m.cols; ++c) {
+        const float v = std::min(100.f, static_cast<float>(dst[c]) + std::max(0.f, src[c] * gain_v) + 0.5f);
+        dst[c] = static_cast<std::int8_t>(v);
+      }
+    }
+  }
+  if (switches.obstacles) {
+    // What the body must never touch is 100 and nothing else is: the cells that hold an obstacle's returns, and
+    // the line that joins two cones of one boundary (the boundary itself, one cell wide). What the blur and the
+    // links' thickness make around them stops at 99, so a reader tells them from the cost about them (lethal
+    // against inflated, as a costmap has it). Without the cap the blur of cones 2 m apart saturates over a band
+    // 1.3 m wide, and a check of the body against 100 took that whole band for the boundary.
+    for (std::size_t i = 0, n = static_cast<std::size_t>(m.rows) * m.cols; i < n; ++i)
+      cost_out[i] = std::min<std::int8_t>(cost_out[i], 99);
+    for (const std::uint32_t cell : occupied) cost_out[cell] = 100;
+    if (!m.all_links.empty()) {
+      cv::Mat cost(m.rows, m.cols, CV_8SC1, cost_out);
+      for (const cv::Vec4d& l : m.all_links)
+        cv::line(cost, cv::Point(static_cast<int>(std::lround(l[1])), static_cast<int>(std::lround(l[0]))),
+                 cv::Point(static_cast<int>(std::lround(l[3])), static_cast<int>(std::lround(l[2]))), cv::Scalar(100),
+                 1, cv::LINE_8);
     }
   }
 }

@@ -675,6 +675,7 @@ struct Pipeline::Impl {
     switches.normalise = params.uses(method::Addition::cone_normalise);
     switches.links = params.uses(method::Addition::cone_links);
     switches.valley = params.uses(method::Addition::valley);
+    switches.obstacles = params.uses(method::Addition::footprint_guard);
     blur.run(occupancy.data(), occupied, switches, grid.cost.data(), br);
     stats.sigma_along_m = br.sigma_along_m;
     stats.sigma_across_m = br.sigma_across_m;

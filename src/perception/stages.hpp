@@ -111,6 +111,7 @@ struct BlurSwitches {
   bool normalise = false;  ///< cone normalisation
   bool links = false;      ///< cone links (needs tuned)
   bool valley = false;     ///< the valley term
+  bool obstacles = false;  ///< the occupied cells 100, every other cell at most 99 (for the footprint guard)
 };
 
 /// Gaussian blur of the occupancy grid into 0..100 costs; with auto-tuning, the sigmas follow the track.

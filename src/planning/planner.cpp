@@ -382,8 +382,14 @@ const PlanOutput& Planner::drive(const CostGrid& grid, const Clearance& ahead, c
   if (ahead.blocked)
     limits.stop_by_arc_m =
         d.blocked_arc_m - ahead.front_m - params_.safety.stop_margin_m - params_.safety.resume_margin_m;
-  if (guard.hit)
+  if (guard.hit) {
     limits.stop_by_arc_m = std::min(limits.stop_by_arc_m, guard.free_m - params_.guard.stop_margin_m);
+    if (guard.free_m <= params_.guard.stop_margin_m)
+      KART_LOG_RATE_LIMITED(log::Level::warn, kLog,
+                            "footprint guard: the body touches an obstacle or a boundary within %.2f m on every "
+                            "arc it may steer; holding until one clears",
+                            guard.free_m);
+  }
   // Fast mode never outruns what it sees: it can always stop its front short of the end of the seen path, by the
   // same rule as before a blocked cell, so a wall that comes into view at the horizon is no emergency.
   if (params_.speed.mode == control::SpeedMode::fast && params_.speed.brake_for_horizon && usable > 0)

@@ -23,8 +23,8 @@ enum class Addition : unsigned {
   dead_end_stop,      ///< planner: a controlled stop before a blocked path (a wall across, an upside-down U)
   grid_checks,        ///< planner: stop on a grid marked empty or degraded, mostly unknown, or with no boundary
   confirmed_corridor, ///< planner: never faster than stops short of where a boundary is not seen on both sides
-  footprint_guard,    ///< planner: the kart's body swept along the steering's arc; another angle, or a stop,
-                      ///< before it touches a cone
+  footprint_guard,    ///< perception: the obstacles' own cells 100, the blur at most 99; planner: the kart's
+                      ///< body swept along the steering's arc against those cells, another angle or a stop
 };
 inline constexpr unsigned kAdditionCount = 13;
 

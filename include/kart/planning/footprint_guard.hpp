@@ -15,10 +15,12 @@ namespace kart::planning {
 
 struct FootprintGuardParams {
   bool enabled = true;
-  /// Cells from this cost (0..100) are obstacles to the body: the saturated core of a blurred cone (its peak is
-  /// 100). The shipped perception draws the links between cones at 99 (blur.link_cost), so that a link, its guess
-  /// at a boundary, is not taken for a cone: a wrong link across the track (the start line's orange cones) would
-  /// hold the kart for nothing; the dead-end check answers links. Unknown cells (-1) are not obstacles here either.
+  /// Cells from this cost (0..100) are obstacles to the body. With the footprint-guard switch perception makes the
+  /// cells that hold an obstacle's returns 100 and caps everything its blur and its links make at 99, so the guard
+  /// sees the cones themselves, not their blur (which saturates over a band 1.3 m wide where cones stand 2 m
+  /// apart) and not a link, perception's guess at a boundary (a wrong link across the track, between the start
+  /// line's orange cones, would hold the kart for nothing; the dead-end check answers links). Unknown cells (-1)
+  /// are not obstacles here either.
   int obstacle_cost = 100;
   /// m. The body is grown by this on every side.
   double clearance_m = 0.05;

@@ -248,6 +248,44 @@ TEST(PerceptionGrid, DefaultConfigJoinsConesTwoMetresApartIntoAContinuousWall) {
   for (double x = 0.6 - 8.0; x <= 0.6 + 8.0; x += 0.1) EXPECT_LE(grid.at(grid.row_of(x), grid.col_of(0.0)), 60) << x;
 }
 
+TEST(ObstacleMarks, OnlyTheConesAndTheLineJoiningThemAre100AndTheWallAroundStays) {
+  // Cones 2 m apart on both sides of a 6 m track: their blur saturates over a band about 1.3 m wide along each
+  // boundary. With the footprint guard's marks only a cone's own cells and the line joining two cones of one
+  // boundary are 100 (what the body must not touch or cross); the rest of the wall stays, at 99 at most.
+  const auto grid_with = [](bool marks, CostGrid& grid) {
+    PerceptionParams params = defaults_from_profile();
+    if (!marks)
+      params.apply(method::parse("paper", "fast-ground,tuned-blur,cone-normalise,cone-links,valley,blind-zone-memory"));
+    Pipeline pipe(params, kTBaseLidar);
+    FrameStats stats;
+    for (std::uint64_t seed = 1; seed <= 3; ++seed)
+      ASSERT_TRUE(pipe.process(synthetic::render(kart_straight(seed)).cloud_lidar, grid, stats)) << stats.reason;
+  };
+  CostGrid marked, unmarked;
+  grid_with(true, marked);
+  grid_with(false, unmarked);
+  const std::vector<synthetic::Cone> cones = kart_straight(1).cones;
+  int gaps = 0;
+  for (const synthetic::Cone& a : cones)
+    for (const synthetic::Cone& b : cones) {
+    // Neighbours on one side, well in view.
+    if (a.y_m != b.y_m || std::abs(b.x_m - a.x_m - 2.0) > 1e-6 || a.x_m < 2.0 || b.x_m > 10.0) continue;
+    const double x = 0.5 * (a.x_m + b.x_m), side = a.y_m > 0.0 ? 1.0 : -1.0;
+    SCOPED_TRACE("gap at x " + std::to_string(x) + ", y " + std::to_string(a.y_m));
+    ++gaps;
+    EXPECT_EQ(max_cost_near(marked, x, a.y_m, 0.2), 100) << "no boundary line between the two cones";
+    EXPECT_GE(marked.at(marked.row_of(x), marked.col_of(a.y_m - side * 0.4)), 80) << "the wall went with the cap";
+    int marked_inside = 0, unmarked_inside = 0;
+    for (double y = -2.6; y <= 2.6 + 1e-9; y += 0.1) {
+      marked_inside += marked.at(marked.row_of(x), marked.col_of(y)) == 100;
+      unmarked_inside += unmarked.at(unmarked.row_of(x), unmarked.col_of(y)) == 100;
+    }
+    EXPECT_EQ(marked_inside, 0) << "cells at 100 more than 0.4 m inside the boundary";
+    EXPECT_GT(unmarked_inside, 0) << "without the marks the blur saturates inside the boundary (their reason)";
+    }
+  EXPECT_GE(gaps, 6);
+}
+
 struct ValleyCase {
   const char* name;
   double radius_m;  // 0: straight
