@@ -14,10 +14,11 @@
 //     code of 2026-12-20 gave 20, 19, 20, 20, 19 and 18 of 20, the failures a stop inside or one cone touched,
 //     never off the track (before the boundary-pair links, the local map and the confirmed corridor: 10 of 20);
 //     on the code of 2026-12-21 (the local ground, the rain filter): 20 of 20;
-//   Formula Student family: the exit code agrees with the report on every track, at most 1 of 20 runs ends off the
-//     track and at least 14 are clean (before the footprint guard: 11-15 clean and 1-2 off in five runs of
-//     2026-12-21; with it, 17 of 20 clean, none off the track, no cone hit, 3 stopped inside). The target (no run off
-//     the track, no cone hit, 19 of 20 clean) is not met yet: the table says how far from it the family is.
+//   Formula Student family: the exit code agrees with the report on every track, no run ends off the track, no
+//     cone is touched, and at least 16 are clean: what fails may only stop inside (before the footprint guard:
+//     11-15 clean and 1-2 off in five runs of 2026-12-21; with the guard against the blur 17 and 16 clean, against
+//     perception's marks 19, each time none off the track and no cone hit). The target of 19 of 20 clean (95 %
+//     of both families together) is met in that last run but not asserted: the table says how far from it a run is.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -107,8 +108,9 @@ TEST(Generalisation, TwentyKartTracksInFastMode) {
 TEST(Generalisation, TwentyFormulaStudentTracksInFastMode) {
   if (kart::test::kart_bin().empty()) GTEST_SKIP() << "KART_BIN is not set";
   const Tally t = drive_family("generated-fs");
-  EXPECT_LE(t.off_track, 1) << "failed:" << t.failures;
-  EXPECT_GE(t.clean, kTestSeeds - 6) << "failed:" << t.failures;
+  EXPECT_EQ(t.off_track, 0) << "failed:" << t.failures;
+  EXPECT_EQ(t.with_hits, 0) << "failed:" << t.failures;
+  EXPECT_GE(t.clean, kTestSeeds - 4) << "failed:" << t.failures;
 }
 
 }  // namespace
