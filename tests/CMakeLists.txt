@@ -23,6 +23,10 @@ if(NOT KART_ONLY_MODULES)
   endforeach()
 endif()
 
+# The layout's rules, file by file: no core file includes DDS or the command line, no participant the command line.
+add_test(NAME layout_rules COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layout_rules.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(layout_rules PROPERTIES LABELS "unit")
+
 # The `fuzz` label: libFuzzer targets built with clang in their own folder, each run briefly.
 add_test(NAME fuzz_smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${CMAKE_SOURCE_DIR}
          ${CMAKE_BINARY_DIR}/fuzz 20)
