@@ -10,3 +10,8 @@ kart_add_gtest(NAME test_calibrate SOURCES test_calibrate.cpp LIBS kart_test_sup
                LABELS "integration" TIMEOUT 300 ENV KART_DOMAIN_ID=13)
 # The participants' newest-sample mailbox (framework code, no processes).
 kart_add_gtest(NAME test_mailbox SOURCES test_mailbox.cpp LIBS kart_dds LABELS "unit" TIMEOUT 60)
+# The conversions between the core types and the messages (framework code, no processes); the command's test hands
+# a non-finite command to the supervisor.
+if(TARGET kart_drive)
+  kart_add_gtest(NAME test_convert SOURCES test_convert.cpp LIBS kart_dds kart_drive LABELS "unit" TIMEOUT 60)
+endif()

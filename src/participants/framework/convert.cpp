@@ -167,4 +167,114 @@ bool from_msg(const kart_bounded::msg::OccupancyGrid& msg, CostGrid& grid, const
   return true;
 }
 
+void to_msg(const planning::PlanOutput& out, std::int64_t stamp_ns, ackermann_msgs::msg::AckermannDriveStamped& msg) {
+  msg.header().stamp(to_time(stamp_ns));
+  msg.header().frame_id("base");
+  msg.drive().steering_angle(static_cast<float>(out.steering_rad));
+  msg.drive().speed(static_cast<float>(out.speed_mps));
+  msg.drive().acceleration(static_cast<float>(out.accel_mps2));
+  msg.drive().steering_angle_velocity(0.f);
+  msg.drive().jerk(0.f);
+}
+
+void from_msg(const ackermann_msgs::msg::AckermannDriveStamped& msg, drive::CommandIn& command) {
+  command.steering_rad = msg.drive().steering_angle();
+  command.speed_mps = msg.drive().speed();
+  command.acceleration_mps2 = msg.drive().acceleration();
+  command.stamp_wall_ns = from_time(msg.header().stamp());
+}
+
+void to_msg(std::span<const control::PathPoint> path_base, std::int64_t stamp_ns, nav_msgs::msg::Path& msg) {
+  msg.header().stamp(to_time(stamp_ns));
+  msg.header().frame_id("base");
+  msg.poses().resize(path_base.size());
+  for (std::size_t i = 0; i < path_base.size(); ++i) {
+    auto& p = msg.poses()[i];
+    p.header() = msg.header();
+    p.pose().position().x(path_base[i].x_m);
+    p.pose().position().y(path_base[i].y_m);
+    p.pose().position().z(0.0);
+    p.pose().orientation().x(0.0);
+    p.pose().orientation().y(0.0);
+    p.pose().orientation().z(0.0);
+    p.pose().orientation().w(1.0);
+  }
+}
+
+void from_msg(const nav_msgs::msg::Path& msg, std::vector<control::PathPoint>& points_base, std::int64_t& stamp_ns) {
+  points_base.clear();
+  points_base.reserve(msg.poses().size());
+  for (const auto& p : msg.poses()) points_base.push_back({p.pose().position().x(), p.pose().position().y()});
+  stamp_ns = from_time(msg.header().stamp());
+}
+
+void to_msg(const control::PathPoint& goal_base, std::int64_t stamp_ns, geometry_msgs::msg::PointStamped& msg) {
+  msg.header().stamp(to_time(stamp_ns));
+  msg.header().frame_id("base");
+  msg.point().x(goal_base.x_m);
+  msg.point().y(goal_base.y_m);
+  msg.point().z(0.0);
+}
+
+// The supervisor's stop states are the message's.
+static_assert(kart_msgs::msg::VehicleState_Constants::STOP_NONE == 0 &&
+              kart_msgs::msg::VehicleState_Constants::STOP_BRAKING == 1 &&
+              kart_msgs::msg::VehicleState_Constants::STOP_LATCHED == 2);
+
+void to_msg(const drive::VehicleStatus& status, std::uint32_t frames_sent, std::int64_t stamp_ns,
+            kart_msgs::msg::VehicleState& msg) {
+  msg.header().stamp(to_time(stamp_ns));
+  msg.header().frame_id("base");
+  msg.speed_mps(static_cast<float>(status.speed_mps));
+  msg.steering_angle_rad(static_cast<float>(status.steering_rad));
+  msg.commanded_speed_mps(static_cast<float>(status.commanded_speed_mps));
+  msg.commanded_steering_rad(static_cast<float>(status.commanded_steering_rad));
+  msg.mode(status.armed ? kart_msgs::msg::VehicleState_Constants::MODE_AUTONOMOUS
+                        : kart_msgs::msg::VehicleState_Constants::MODE_MANUAL);
+  msg.stop_state(status.stop_state);
+  msg.stop_cause(status.stop_cause);
+  msg.trip_count(status.trip_count);
+  msg.commands_received(status.commands_received);
+  msg.commands_rejected(status.commands_rejected);
+  msg.frames_sent(frames_sent);
+  msg.feedback_received(status.feedback_received);
+  msg.source_seq(status.source_seq);
+}
+
+bool from_msg(const kart_msgs::msg::VehicleState& msg, drive::VehicleStatus& status, const char** reason) {
+  auto fail = [&](const char* why) {
+    if (reason) *reason = why;
+    return false;
+  };
+  namespace C = kart_msgs::msg::VehicleState_Constants;
+  if (msg.mode() != C::MODE_MANUAL && msg.mode() != C::MODE_AUTONOMOUS) return fail("mode is not MANUAL or AUTONOMOUS");
+  if (msg.stop_state() > C::STOP_LATCHED) return fail("stop_state is not NONE, BRAKING or LATCHED");
+  status.speed_mps = msg.speed_mps();
+  status.steering_rad = msg.steering_angle_rad();
+  status.commanded_speed_mps = msg.commanded_speed_mps();
+  status.commanded_steering_rad = msg.commanded_steering_rad();
+  status.armed = msg.mode() == C::MODE_AUTONOMOUS;
+  status.stop_state = msg.stop_state();
+  status.stop_cause = msg.stop_cause();
+  status.trip_count = msg.trip_count();
+  status.commands_received = msg.commands_received();
+  status.commands_rejected = msg.commands_rejected();
+  status.feedback_received = msg.feedback_received();
+  status.source_seq = msg.source_seq();
+  return true;
+}
+
+void from_msg(const kart_msgs::msg::VehicleState& msg, planning::VehicleStateInput& state) {
+  state.speed_mps = msg.speed_mps();
+  state.steering_rad = msg.steering_angle_rad();
+  state.stamp_ns = from_time(msg.header().stamp());
+}
+
+void from_msg(const kart_msgs::msg::VehicleState& msg, double wheelbase_m, perception::Odometry& odometry) {
+  const double v = msg.speed_mps(), delta = msg.steering_angle_rad();
+  odometry.known = std::isfinite(v) && std::isfinite(delta);
+  odometry.speed_mps = v;
+  odometry.yaw_rate_radps = v * std::tan(delta) / wheelbase_m;
+}
+
 }  // namespace kart::dds

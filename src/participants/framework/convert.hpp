@@ -1,9 +1,24 @@
 #pragma once
-// Conversions between the core types (kart/common/types.hpp) and the IDL messages, done once at the boundary.
+// Conversions between the core types and the IDL messages, done once at the boundary: every participant maps a
+// message here and nowhere else. The planning, drive and perception types are used as plain data (their headers
+// only), so kart_dds links none of those libraries.
+//
+// Bad input. A from_msg rejects what it cannot map (sizes that do not match, an enum outside the IDL's constants,
+// a layout it does not know) by returning false with a reason. Values it can map but a consumer must not use (NaN
+// or infinite speeds, angles, points) are copied as they arrive, each function says so: the core that consumes
+// them refuses them with a stop (the watchdog trips on a non-finite command, the supervisor does not place a path
+// with a non-finite point, the planner stops on a non-finite state), and a drop here would leave that consumer
+// on the previous sample instead.
 #include <cstddef>
 #include <cstdint>
+#include <span>
+#include <vector>
 
 #include "kart/common/types.hpp"
+#include "kart/control/path.hpp"
+#include "kart/drive/supervisor.hpp"
+#include "kart/perception/pipeline.hpp"
+#include "kart/planning/planner.hpp"
 #include "topics.hpp"
 
 namespace kart::dds {
@@ -33,5 +48,39 @@ void to_msg(const CostGrid& grid, kart_bounded::msg::OccupancyGrid& msg);
 /// (sizes that do not match the data length, non-positive or NaN resolution, an origin not in the expected
 /// orientation). Unknown cells (-1) stay -1.
 bool from_msg(const kart_bounded::msg::OccupancyGrid& msg, CostGrid& grid, const char** reason);
+
+/// The planner's command: stamped `stamp_ns` (the source cloud's stamp), frame `base`; steering, speed and
+/// acceleration as planned, as float; steering velocity and jerk 0 (the driver uses neither).
+void to_msg(const planning::PlanOutput& out, std::int64_t stamp_ns, ackermann_msgs::msg::AckermannDriveStamped& msg);
+/// Reads a command: steering, speed, acceleration and stamp. The sequence and the source are the sample's, not the
+/// message's: the caller fills them in. Non-finite values are copied: the watchdog refuses the command and trips
+/// (drive::TripCause::bad_command).
+void from_msg(const ackermann_msgs::msg::AckermannDriveStamped& msg, drive::CommandIn& command);
+
+/// The planned path in `base`, stamped `stamp_ns`: one pose per point, each with the path's header, z 0 and no
+/// rotation. Reuses msg's poses: no allocation once they have grown.
+void to_msg(std::span<const control::PathPoint> path_base, std::int64_t stamp_ns, nav_msgs::msg::Path& msg);
+/// Reads a path's points (the poses' x and y; frame `base` assumed, as the planner writes it) into `points_base`,
+/// reusing its storage, and its stamp. Non-finite points are copied: the supervisor does not place such a path
+/// (drive::SupervisorStats::paths_unplaced).
+void from_msg(const nav_msgs::msg::Path& msg, std::vector<control::PathPoint>& points_base, std::int64_t& stamp_ns);
+
+/// The goal point in `base`, stamped `stamp_ns`, z 0.
+void to_msg(const control::PathPoint& goal_base, std::int64_t stamp_ns, geometry_msgs::msg::PointStamped& msg);
+
+/// The driver's state: stamped `stamp_ns` (wall clock when it is published), frame `base`; mode MODE_AUTONOMOUS
+/// while armed, else MODE_MANUAL. `frames_sent` is the CAN bus's count, which the supervisor does not keep.
+void to_msg(const drive::VehicleStatus& status, std::uint32_t frames_sent, std::int64_t stamp_ns,
+            kart_msgs::msg::VehicleState& msg);
+/// Reads a state back into the supervisor's terms (all but the stamp and frames_sent). Returns false with a reason
+/// when mode or stop_state is not one of the IDL's constants (status is then left as it was). Speeds and angles
+/// are copied as they arrive, NaN included.
+bool from_msg(const kart_msgs::msg::VehicleState& msg, drive::VehicleStatus& status, const char** reason);
+/// The planner's view of a state: measured speed, steering and the stamp. Non-finite values are copied: the
+/// planner answers them with a stop (planning::StopReason::state_invalid).
+void from_msg(const kart_msgs::msg::VehicleState& msg, planning::VehicleStateInput& state);
+/// Perception's odometry from a state: the measured speed, and the yaw rate of a kinematic bicycle,
+/// speed * tan(steering) / wheelbase. `known` is false when speed or steering is not finite.
+void from_msg(const kart_msgs::msg::VehicleState& msg, double wheelbase_m, perception::Odometry& odometry);
 
 }  // namespace kart::dds
