@@ -61,9 +61,7 @@ int run(const Options& o, const dds::StopToken& stop) {
   auto state_reader = participant.make_reader(
       dds::kVehicleStateTopic, [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
         std::lock_guard<std::mutex> lock(state_mutex);
-        state.speed_mps = m.speed_mps();
-        state.steering_rad = m.steering_angle_rad();
-        state.stamp_ns = dds::from_time(m.header().stamp());
+        dds::from_msg(m, state);
       });
 
   // The grids go through a mailbox to this thread (the newest waits; an older one is dropped as late): the
@@ -106,32 +104,15 @@ int run(const Options& o, const dds::StopToken& stop) {
     ++frames;
     stops += out.stop ? 1 : 0;
     stale += out.stop_reason == planning::StopReason::grid_stale ? 1 : 0;
-    cmd.header().stamp(dds::to_time(grid.stamp_ns));  // the source cloud's stamp
-    cmd.header().frame_id("base");
-    cmd.drive().steering_angle(static_cast<float>(out.steering_rad));
-    cmd.drive().speed(static_cast<float>(out.speed_mps));
-    cmd.drive().acceleration(static_cast<float>(out.accel_mps2));
-    cmd.drive().steering_angle_velocity(0.f);
-    cmd.drive().jerk(0.f);
+    dds::to_msg(out, grid.stamp_ns, cmd);  // the source cloud's stamp
     cmd_writer.write(cmd, source);
     if (out.stop)
       KART_LOG_RATE_LIMITED(log::Level::info, kLog, "frame %u: stopping: %s %s", grid.seq, out.stop_reason_text,
                             out.stop_detail.data());
     if (out.has_path) {
-      path.header().stamp(dds::to_time(grid.stamp_ns));
-      path.header().frame_id("base");
-      path.poses().resize(out.path_base.size());
-      for (std::size_t i = 0; i < out.path_base.size(); ++i) {
-        auto& p = path.poses()[i];
-        p.header() = path.header();
-        p.pose().position().x(out.path_base[i].x_m);
-        p.pose().position().y(out.path_base[i].y_m);
-        p.pose().orientation().w(1.0);
-      }
+      dds::to_msg(out.path_base, grid.stamp_ns, path);
       path_writer.write(path, source);
-      goal.header() = path.header();
-      goal.point().x(out.goal_base.x_m);
-      goal.point().y(out.goal_base.y_m);
+      dds::to_msg(out.goal_base, grid.stamp_ns, goal);
       goal_writer.write(goal, source);
     }
     const std::int64_t mono = clock::mono_ns();
