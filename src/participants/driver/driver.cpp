@@ -198,10 +198,7 @@ class KartSide {
 
   void on_command(const ackermann_msgs::msg::AckermannDriveStamped& m, const SampleIdentity& source) {
     drive::CommandIn c;
-    c.steering_rad = m.drive().steering_angle();
-    c.speed_mps = m.drive().speed();
-    c.acceleration_mps2 = m.drive().acceleration();
-    c.stamp_wall_ns = dds::from_time(m.header().stamp());
+    dds::from_msg(m, c);
     c.sequence = static_cast<std::int64_t>(source.sequence_number().to64long());
     if (expect_source_) {
       c.source.checked = true;
@@ -219,10 +216,10 @@ class KartSide {
   /// The planner's newest path (in `base` at the time of the cloud it came from): what a stop steers along.
   void on_path(const nav_msgs::msg::Path& m) {
     std::vector<control::PathPoint> points;
-    points.reserve(m.poses().size());
-    for (const auto& p : m.poses()) points.push_back({p.pose().position().x(), p.pose().position().y()});
+    std::int64_t stamp_ns = 0;
+    dds::from_msg(m, points, stamp_ns);
     std::lock_guard<std::mutex> lock(mutex_);
-    supervisor_.on_path(points, dds::from_time(m.header().stamp()));
+    supervisor_.on_path(points, stamp_ns);
   }
 
   void on_request(const kart_msgs::msg::DriverRequest& m) {
@@ -365,21 +362,7 @@ class KartSide {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       const drive::VehicleStatus v = supervisor_.status();
-      s.header().stamp(dds::to_time(clock::wall_ns()));
-      s.header().frame_id("base");
-      s.speed_mps(static_cast<float>(v.speed_mps));
-      s.steering_angle_rad(static_cast<float>(v.steering_rad));
-      s.commanded_speed_mps(static_cast<float>(v.commanded_speed_mps));
-      s.commanded_steering_rad(static_cast<float>(v.commanded_steering_rad));
-      s.mode(v.armed ? 1 : 0);
-      s.stop_state(v.stop_state);
-      s.stop_cause(v.stop_cause);
-      s.trip_count(v.trip_count);
-      s.commands_received(v.commands_received);
-      s.commands_rejected(v.commands_rejected);
-      s.frames_sent(static_cast<std::uint32_t>(bus_->stats().sent));
-      s.feedback_received(v.feedback_received);
-      s.source_seq(v.source_seq);
+      dds::to_msg(v, static_cast<std::uint32_t>(bus_->stats().sent), clock::wall_ns(), s);
     }
     state_writer_.write(s);
   }
