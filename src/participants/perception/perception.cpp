@@ -56,11 +56,8 @@ int run(const Options& o, const dds::StopToken& stop) {
   std::int64_t state_received_ns = 0;
   auto state_reader = participant.make_reader(
       dds::kVehicleStateTopic, [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
-        const double v = m.speed_mps(), delta = m.steering_angle_rad();
         std::lock_guard<std::mutex> lock(state_mutex);
-        odometry.known = std::isfinite(v) && std::isfinite(delta);
-        odometry.speed_mps = v;
-        odometry.yaw_rate_radps = v * std::tan(delta) / vehicle.wheelbase_m;
+        dds::from_msg(m, vehicle.wheelbase_m, odometry);
         state_received_ns = clock::mono_ns();
       });
 

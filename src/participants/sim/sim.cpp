@@ -248,14 +248,22 @@ int run(const Options& o, const dds::StopToken& stop) {
   std::atomic<std::int64_t> last_rearm_ns{0};
   auto state_reader = participant.make_reader(
       dds::kVehicleStateTopic, [&](const kart_msgs::msg::VehicleState& m, const eprosima::fastdds::dds::SampleInfo&) {
-        if (!cfg.auto_arm || m.stop_state() != 2 || std::abs(m.speed_mps()) > 0.05) return;
+        if (!cfg.auto_arm) return;
+        drive::VehicleStatus status;
+        const char* reason = "";
+        if (!dds::from_msg(m, status, &reason)) {
+          KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "vehicle state ignored: %s", reason);
+          return;
+        }
+        namespace C = kart_msgs::msg::VehicleState_Constants;
+        if (status.stop_state != C::STOP_LATCHED || std::abs(status.speed_mps) > 0.05) return;
         const std::int64_t now = clock::mono_ns();
         if (now - last_rearm_ns.load() < 300'000'000LL) return;  // one request per 0.3 s while it stays latched
         last_rearm_ns.store(now);
         kart_msgs::msg::DriverRequest req;
         req.header().stamp(dds::to_time(clock::wall_ns()));
         req.kind(kart_msgs::msg::DriverRequest_Constants::REARM);
-        req.trip_count(m.trip_count());
+        req.trip_count(status.trip_count);
         req.requested_by("kart_sim");
         req.reason("simulated operator: the kart stands latched");
         request_writer.write(req);
