@@ -53,9 +53,13 @@ int run_request(const RequestOptions& o, const StopToken& stop) {
                  o.kind.c_str(), std::max(o.timeout_s, 1.0));
     return 1;
   }
+  namespace C = kart_msgs::msg::VehicleState_Constants;
+  const int s = stop_state.load();
   std::printf("sent %s (trip count %u); the driver's state: %s\n", o.kind.c_str(), req.trip_count(),
-              stop_state.load() == 0 ? "armed" : stop_state.load() == 1 ? "braking" : stop_state.load() == 2 ? "latched"
-                                                                                                               : "unknown");
+              s == C::STOP_NONE      ? "armed"
+              : s == C::STOP_BRAKING ? "braking"
+              : s == C::STOP_LATCHED ? "latched"
+                                     : "unknown");
   (void)reader;
   return 0;
 }

@@ -195,8 +195,9 @@ int run(const Options& o, const dds::StopToken& stop) {
         s.speed_mps = m.speed_mps();
         s.steering_rad = m.steering_angle_rad();
         s.autonomous = m.mode() == kart_msgs::msg::VehicleState_Constants::MODE_AUTONOMOUS;
-        s.stop_state = m.stop_state() <= 2 ? std::optional<viz::StopState>(static_cast<viz::StopState>(m.stop_state()))
-                                           : std::nullopt;
+        s.stop_state = m.stop_state() <= kart_msgs::msg::VehicleState_Constants::STOP_LATCHED
+                           ? std::optional<viz::StopState>(static_cast<viz::StopState>(m.stop_state()))
+                           : std::nullopt;
         s.stop_cause.assign(m.stop_cause());
         s.trip_count = m.trip_count();
         latest.state_mono_ns = clock::mono_ns();
