@@ -1,6 +1,7 @@
 # libFuzzer targets: configure a separate build with clang, e.g.
 #   cmake -S . -B build/fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DKART_BUILD_FUZZERS=ON \
-#         -DKART_ONLY_MODULES="lidar;can;sim" -DKART_BUILD_TESTS=OFF -DKART_BUILD_BENCHMARKS=OFF
+#         -DKART_BUILD_TESTS=OFF -DKART_BUILD_BENCHMARKS=OFF
+# (with -DKART_ONLY_MODULES="lidar;can;sim" the configure is quicker, but the conversions' target is left out).
 # kart_add_fuzzer(NAME name SOURCES ... LIBS ...) builds build/fuzz/bin/<name> with ASan and UBSan.
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "KART_BUILD_FUZZERS needs clang (libFuzzer)")
@@ -18,3 +19,7 @@ foreach(module IN LISTS KART_ENABLED_MODULES)
     add_subdirectory(${module})
   endif()
 endforeach()
+# The message conversions: the participants' framework is configured unless KART_ONLY_MODULES is set.
+if(TARGET kart_dds)
+  add_subdirectory(dds)
+endif()

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The `fuzz` label: builds the libFuzzer targets with clang (ASan + UBSan) in their own build folder, seeds each
 # corpus from the shared captures, tracks and the project's own profiles, and runs every target for SECONDS.
+# Every module is configured (the message conversions need the DDS types; KART_ONLY_MODULES is cleared in case an
+# earlier configure of the same folder set it); only the fuzz targets are built.
 # A crash, leak or sanitizer report fails the test. Exit 77 (skip) when clang or libFuzzer is missing.
 # A long run by hand: tests/fuzz/run_fuzz.sh . build/fuzz 3600
 set -euo pipefail
@@ -22,13 +24,14 @@ fi
 rm -rf "$probe"
 
 cmake -S "$src" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang \
-  -DCMAKE_CXX_COMPILER=clang++ -DKART_BUILD_FUZZERS=ON -DKART_ONLY_MODULES="lidar;can;sim" \
+  -DCMAKE_CXX_COMPILER=clang++ -DKART_BUILD_FUZZERS=ON -DKART_ONLY_MODULES="" \
   -DKART_BUILD_TESTS=OFF -DKART_BUILD_BENCHMARKS=OFF >/dev/null
-targets=(vlp16_decoder_fuzz can_codec_fuzz sim_track_loader_fuzz sim_config_fuzz)
+targets=(vlp16_decoder_fuzz can_codec_fuzz sim_track_loader_fuzz sim_config_fuzz convert_fuzz)
 cmake --build "$build" -j "$(nproc)" --target "${targets[@]}"
 
 corpus="$build/corpus"
-mkdir -p "$corpus"/{vlp16,can,tracks,config}
+# The conversions' corpus starts empty: libFuzzer finds the CDR layouts of these small messages by itself.
+mkdir -p "$corpus"/{vlp16,can,tracks,config,dds}
 if [ -d "$data/vlp16" ]; then
   cp "$data/vlp16/einride-packet.bin" "$corpus/vlp16/" 2>/dev/null || true
   # A few whole packets of the recording, one per seed file.
@@ -55,5 +58,6 @@ run vlp16_decoder_fuzz "$corpus/vlp16" || status=1
 run can_codec_fuzz "$corpus/can" || status=1
 run sim_track_loader_fuzz "$corpus/tracks" || status=1
 run sim_config_fuzz "$corpus/config" || status=1
+run convert_fuzz "$corpus/dds" || status=1
 if [ $status -ne 0 ]; then echo "FAIL: a fuzzer found a problem; the input is in $build/*-crash-*"; exit 1; fi
 echo "PASS: ${#targets[@]} fuzzers ran ${seconds}s each without a finding"
