@@ -28,6 +28,22 @@ void expect_header(const std_msgs::msg::Header& h) {
   EXPECT_EQ(h.frame_id(), "base");
 }
 
+// --- Cloud ---------------------------------------------------------------------------------------------
+
+TEST(ConvertCloudTest, FieldOffsetNearIntMaxIsBeyondThePoint) {
+  PointCloud cloud;
+  cloud.points.resize(1);
+  kart_bounded::msg::PointCloud2 msg;
+  to_msg(cloud, msg);
+  // z at 2^31 - 2: adding its 4 bytes overflowed an int (undefined behaviour; UBSan in the fuzz build reports it).
+  msg.fields()[2].offset(0x7FFFFFFE);
+  const char* reason = nullptr;
+  EXPECT_FALSE(from_msg(msg, cloud, &reason));
+  ASSERT_NE(reason, nullptr);
+  EXPECT_STREQ(reason, "a field lies beyond point_step");
+  EXPECT_TRUE(cloud.points.empty());
+}
+
 // --- Command ---------------------------------------------------------------------------------------------
 
 TEST(ConvertCommandTest, PlanOutputFillsEveryField) {

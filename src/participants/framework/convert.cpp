@@ -100,7 +100,8 @@ bool from_msg(const kart_bounded::msg::PointCloud2& msg, PointCloud& cloud, cons
   const std::uint32_t step = msg.point_step();
   for (int i = 0; i < 6; ++i) {
     const int size = (i == 4) ? 2 : 4;
-    if (off[i] >= 0 && static_cast<std::uint32_t>(off[i] + size) > step) return fail("a field lies beyond point_step");
+    // In 64 bits: an offset near INT_MAX plus the field's size does not fit an int.
+    if (off[i] >= 0 && static_cast<std::uint64_t>(off[i]) + size > step) return fail("a field lies beyond point_step");
   }
   if (step == 0 || n * step != msg.data().size()) return fail("width * height * point_step != data length");
   cloud.points.resize(n);
