@@ -409,8 +409,17 @@ CostBlur::CostBlur(const BlurParams& params, int rows, int cols, double resoluti
   impl_->resolution_m = resolution_m;
   impl_->lidar_row = lidar_row;
   impl_->lidar_col = lidar_col;
+  // Written once here so that their pages are resident from the start (see prefault): the full-resolution grid is
+  // written only on frames whose blur is too narrow to coarsen, and the first such frame, minutes into a run, put
+  // 315 KiB into the resident size at once (the lockstep soak's step).
   impl_->occupancy_f.create(rows, cols, CV_32F);
+  impl_->occupancy_f.setTo(0.f);
   impl_->blurred.create(rows, cols, CV_32F);
+  impl_->blurred.setTo(0.f);
+  // And that full-resolution blur once, at the widest sigma: OpenCV's filter takes its row buffers from the heap
+  // on each call, and the first call at full resolution grew the heap by about 140 KiB for good, minutes in.
+  const double widest = params.sigma_max_m / resolution_m;
+  cv::GaussianBlur(impl_->occupancy_f, impl_->blurred, cv::Size(0, 0), widest, widest, cv::BORDER_CONSTANT);
   const int largest_f = std::max(1, params.max_downsample);
   const std::size_t coarse_cells = static_cast<std::size_t>((rows + 1) / 2) * static_cast<std::size_t>((cols + 1) / 2);
   impl_->coarse_store.assign(coarse_cells, 0.f);
@@ -426,6 +435,11 @@ CostBlur::CostBlur(const BlurParams& params, int rows, int cols, double resoluti
   // A cone joins its nearest two and its boundary pair at most.
   impl_->thin_links.reserve(static_cast<std::size_t>(kMaxCones) * 4);
   impl_->all_links.reserve(static_cast<std::size_t>(kMaxCones) * 4);
+  prefault(impl_->linked_cells);
+  prefault(impl_->weights);
+  prefault(impl_->linked_weights);
+  prefault(impl_->thin_links);
+  prefault(impl_->all_links);
   // The padded grid at any factor up to the largest: (rows + f - 1) / f * f <= rows + f - 1.
   const std::size_t padded_rows = static_cast<std::size_t>(rows + largest_f - 1);
   impl_->padded_store.assign(padded_rows * static_cast<std::size_t>(cols + largest_f - 1), 0.f);

@@ -116,6 +116,19 @@ struct Pipeline::Impl {
     labels.reserve(kReservedPoints);
     non_ground.points.reserve(kReservedPoints);
     occupied.reserve(static_cast<std::size_t>(rows) * cols);
+    for (auto* v : {&remembered, &carried, &next}) detail::prefault(*v);
+    for (auto* v : {&remembered_age, &carried_age, &next_age}) detail::prefault(*v);
+    for (auto* v : {&remembered_hits, &carried_hits, &next_hits}) detail::prefault(*v);
+    detail::prefault(points);
+    detail::prefault(source);
+    detail::prefault(inlier_mask);
+    detail::prefault(cls);
+    detail::prefault(heights);
+    detail::prefault(obstacle_order);
+    detail::prefault(obstacle_cells);
+    detail::prefault(labels);
+    detail::prefault(non_ground.points);
+    detail::prefault(occupied);
   }
 
   Eigen::Isometry3d mount() const {

@@ -11,6 +11,16 @@
 
 namespace kart::perception::detail {
 
+/// Writes every element a vector has reserved and empties it again, keeping the capacity: its pages are resident
+/// from the start. Reserved memory is only address space until it is written, so without this the first frame that
+/// uses more of a buffer than any before faults its pages in mid-run: the resident size steps up once, hundreds of
+/// KiB at a time for the per-cell lists, at whatever minute that frame comes (the lockstep soak's step).
+template <typename Vector>
+void prefault(Vector& v) {
+  v.resize(v.capacity());
+  v.clear();
+}
+
 /// A ground plane n . p + d = 0 (|n| = 1, n.z > 0) and how it was found.
 struct GroundFit {
   bool found = false;
