@@ -16,8 +16,8 @@
 //     on the code of 2026-12-21 (the local ground, the rain filter): 20 of 20;
 //   Formula Student family: the exit code agrees with the report on every track, no run ends off the track, at
 //     most one touches a cone, and at least 16 are clean (before the footprint guard: 11-15 clean and 1-2 off in
-//     five runs of 2026-12-21; with the guard against the blur 17 and 16 clean, against perception's marks 19, 19
-//     and 19, none off the track; the last of those runs touched one cone, on 7103, the others none). The target
+//     five runs of 2026-12-21; with the guard against the blur 17 and 16 clean, against perception's marks 19, at
+//     least 16 and 19, none off the track; the last of those runs touched one cone, on 7103, the others none). The target
 //     (no cone hit, 19 of 20 clean: 95 % of both families together) is not asserted: the table says how far from
 //     it a run is.
 #include <gtest/gtest.h>
