@@ -516,12 +516,14 @@ void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_
   } else {
     m.blur(occupied, sy, sx);
   }
+  // With the obstacles' marks (below) the blur, the links and the valley stop at 99: 100 is the marks' alone.
+  const float ceiling = switches.obstacles ? 99.f : 100.f;
   const float gain = static_cast<float>(p.cell_peak_cost * kTwoPi * sx * sy);
   for (int r = 0; r < m.rows; ++r) {
     const float* src = m.blurred.ptr<float>(r);
     std::int8_t* dst = cost_out + static_cast<std::size_t>(r) * m.cols;
     for (int c = 0; c < m.cols; ++c) {
-      const float v = std::min(100.f, std::max(0.f, src[c] * gain) + 0.5f);
+      const float v = std::min(ceiling, std::max(0.f, src[c] * gain) + 0.5f);
       dst[c] = static_cast<std::int8_t>(v);
     }
   }
@@ -529,7 +531,7 @@ void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_
     // As thick as a cone's blur across the rows (two sigmas), at the link's cost.
     cv::Mat cost(m.rows, m.cols, CV_8SC1, cost_out);
     const int thickness = std::max(1, static_cast<int>(std::lround(2.0 * sx)));
-    const double value = std::min(100.0, p.link_cost);
+    const double value = std::min(static_cast<double>(ceiling), p.link_cost);
     for (const cv::Vec4d& l : m.thin_links)
       cv::line(cost, cv::Point(static_cast<int>(std::lround(l[1])), static_cast<int>(std::lround(l[0]))),
                cv::Point(static_cast<int>(std::lround(l[3])), static_cast<int>(std::lround(l[2]))), cv::Scalar(value),
@@ -547,7 +549,7 @@ void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_
       const float* src = m.blurred.ptr<float>(r);
       std::int8_t* dst = cost_out + static_cast<std::size_t>(r) * m.cols;
       for (int c = 0; c < m.cols; ++c) {
-        const float v = std::min(100.f, static_cast<float>(dst[c]) + std::max(0.f, src[c] * gain_v) + 0.5f);
+        const float v = std::min(ceiling, static_cast<float>(dst[c]) + std::max(0.f, src[c] * gain_v) + 0.5f);
         dst[c] = static_cast<std::int8_t>(v);
       }
     }
@@ -555,11 +557,9 @@ void CostBlur::run(const std::uint8_t* occupancy, const std::vector<std::uint32_
   if (switches.obstacles) {
     // What the body must never touch is 100 and nothing else is: the cells that hold an obstacle's returns, and
     // the line that joins two cones of one boundary (the boundary itself, one cell wide). What the blur and the
-    // links' thickness make around them stops at 99, so a reader tells them from the cost about them (lethal
-    // against inflated, as a costmap has it). Without the cap the blur of cones 2 m apart saturates over a band
-    // 1.3 m wide, and a check of the body against 100 took that whole band for the boundary.
-    for (std::size_t i = 0, n = static_cast<std::size_t>(m.rows) * m.cols; i < n; ++i)
-      cost_out[i] = std::min<std::int8_t>(cost_out[i], 99);
+    // links' thickness make around them stopped at 99 (`ceiling`), so a reader tells them from the cost about them
+    // (lethal against inflated, as a costmap has it). Without the cap the blur of cones 2 m apart saturates over a
+    // band 1.3 m wide, and a check of the body against 100 took that whole band for the boundary.
     for (const std::uint32_t cell : occupied) cost_out[cell] = 100;
     if (!m.all_links.empty()) {
       cv::Mat cost(m.rows, m.cols, CV_8SC1, cost_out);
