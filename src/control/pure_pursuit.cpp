@@ -55,11 +55,14 @@ double scheduled_lookahead_m(const PurePursuitParams& params, double speed_mps) 
 int select_pursuit_point(std::span<const PathPoint> points, double lookahead_m) {
   if (points.empty()) return -1;
   const double l2 = lookahead_m * lookahead_m;
+  std::size_t farthest = 0;
+  double farthest_d2 = -1.0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     const double d2 = points[i].x_m * points[i].x_m + points[i].y_m * points[i].y_m;
     if (d2 >= l2) return static_cast<int>(i);
+    if (d2 > farthest_d2) farthest = i, farthest_d2 = d2;
   }
-  return static_cast<int>(points.size()) - 1;
+  return static_cast<int>(farthest);
 }
 
 PursuitCommand pure_pursuit(std::span<const PathPoint> points, double speed_mps, const PurePursuitParams& params,

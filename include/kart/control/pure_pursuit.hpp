@@ -45,8 +45,11 @@ double steering_from_curvature(double curvature_1pm, double wheelbase_m, double 
 /// The lookahead distance for a speed in the speed-scheduled mode.
 double scheduled_lookahead_m(const PurePursuitParams& params, double speed_mps);
 
-/// Index of the first point whose distance from the rear axle is at least `lookahead_m`; the last point when
-/// none is; -1 for an empty path.
+/// Index of the first point whose distance from the rear axle is at least `lookahead_m`; when none is, the
+/// farthest point (the first of equals); -1 for an empty path. The farthest, not the last: a path that turns back
+/// towards the kart within the lookahead (cut short where it runs into a wall after curling round, or a wrong turn
+/// through a gap in a boundary) ends beside the kart, and steering for that end is a full lock at speed into the
+/// boundary beside it. On a path that never comes back the farthest point is the last.
 int select_pursuit_point(std::span<const PathPoint> points, double lookahead_m);
 
 struct PursuitCommand {

@@ -72,6 +72,23 @@ TEST(PurePursuitTest, LookaheadIsSpeedScheduledOrTheGoal) {
   EXPECT_EQ(select_pursuit_point(straight_points(0.6, 2.0), 50.0), 14);  // none that far: the last
 }
 
+TEST(PurePursuit, APathThatTurnsBackShortOfTheLookaheadIsPursuedToItsFarthestPointNotItsEnd) {
+  // 6 m straight ahead, then back and across to 2 m ahead, 1.3 m to the left (a path cut short after it turned
+  // back through a gap in the left boundary): at 8.7 m/s the lookahead (9 m) is beyond all of it.
+  std::vector<PathPoint> path;
+  for (int i = 0; i <= 54; ++i) path.push_back({0.6 + 0.1 * i, 0.0});
+  for (int i = 1; i <= 20; ++i) path.push_back({6.0 - 0.2 * i, 0.065 * i});
+  PurePursuitParams p;
+  p.lookahead_gain_s = 1.0;
+  p.max_lookahead_m = 12.0;
+  const PursuitCommand c = pure_pursuit(path, 8.7, p, 1.05, 0.4363);
+  EXPECT_EQ(c.target_index, 54);  // 6 m straight ahead, the farthest
+  EXPECT_NEAR(c.steering_rad, 0.0, 1e-12);
+  // The end would have meant a hard left at 8.7 m/s, into the boundary beside the kart.
+  const PathPoint& end = path.back();
+  EXPECT_GT(std::atan(1.05 * pure_pursuit_curvature(end.x_m, end.y_m)), 0.3);
+}
+
 /// A metric path: straight for `straight_m`, then an arc of radius `radius_m` (0: no arc) turning left, sampled
 /// every 0.1 m from x = 0.6, with a given cost.
 struct TestPath {
