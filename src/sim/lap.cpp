@@ -140,7 +140,10 @@ void LapEvaluator::check_cones(const Pose2& T_map_base) {
     for (int i = bx - 1; i <= bx + 1; ++i) {
       if (i < 0 || i >= buckets_x_) continue;
       for (std::size_t k : buckets_[static_cast<std::size_t>(j) * buckets_x_ + i]) {
-        if (cone_hit_[k] || !touches(T_map_base, track_.cones[k].x_m, track_.cones[k].y_m)) continue;
+        if (cone_hit_[k]) continue;
+        const double gap = clearance_m(T_map_base, track_.cones[k].x_m, track_.cones[k].y_m);
+        summary_.min_cone_clearance_m = std::min(summary_.min_cone_clearance_m, gap);
+        if (gap > 0.0) continue;
         cone_hit_[k] = 1;
         ++summary_.cone_hits;
         summary_.hit_cones.push_back(k);

@@ -57,6 +57,7 @@ void fill_from_summary(RunReport& r, const Track& track, const LapSummary& s) {
   r.lap_times_s = s.lap_times_s;
   r.avg_speed_mps = s.avg_speed_mps;
   r.cone_hits = s.cone_hits;
+  r.min_cone_clearance_m = s.min_cone_clearance_m;
   r.obstacle_hits = s.obstacle_hits;
   r.off_track = s.off_track;
   r.off_track_at_m = s.off_track_at_m;
@@ -109,6 +110,7 @@ std::string to_json(const RunReport& r) {
                      {"y_m", figure(r.final_pose.y_m)},
                      {"yaw_rad", figure(r.final_pose.yaw_rad)}};
   o["final_cross_track_m"] = figure(r.final_cross_track_m);
+  o["min_cone_clearance_m"] = figure(r.min_cone_clearance_m);
   o["final_cone_clearance_m"] = figure(r.final_cone_clearance_m);
   o["sim_time_s"] = figure(r.sim_time_s);
   o["wall_time_s"] = figure(r.wall_time_s);

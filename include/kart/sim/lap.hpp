@@ -2,6 +2,7 @@
 // Lap evaluation: fed with the kart's pose at each simulation step, it counts laps, cone contacts, excursions
 // from the corridor and the cross-track error against the true centreline.
 #include <cstddef>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -40,6 +41,9 @@ struct LapSummary {
   double elapsed_s = 0.0;            ///< first to last sample
   double avg_speed_mps = 0.0;        ///< distance / elapsed
   int cone_hits = 0;                 ///< distinct cones touched
+  /// Smallest gap from the body's outline to a cone's footprint over the run, among the cones near the body (within
+  /// about 2 m); 0 where one was touched, infinite where none came near. How close the lap came to a hit.
+  double min_cone_clearance_m = std::numeric_limits<double>::infinity();
   std::vector<std::size_t> hit_cones;  ///< their indices in Track::cones
   int obstacle_hits = 0;             ///< distinct obstacles (set_obstacles) touched
   bool off_track = false;

@@ -43,6 +43,7 @@ struct RunReport {
   double distance_m = 0.0;
   Pose2 final_pose;                  ///< T_map_base where the run ended
   double final_cross_track_m = 0.0;  ///< signed cross-track error there (left +)
+  double min_cone_clearance_m = 0.0;    ///< LapSummary::min_cone_clearance_m: how close the run came to a cone
   double final_cone_clearance_m = 0.0;  ///< gap from the kart's outline to the nearest cone's footprint there
   double sim_time_s = 0.0;
   double wall_time_s = 0.0;

@@ -237,7 +237,7 @@ TEST(ReportTest, JsonEscapesStringsAndParsesBack) {
       "centreline_limit_lap_s", "centreline_limit_flying_lap_s", "laps_requested", "laps_completed", "lap_times_s",
       "limit_fractions", "avg_speed_mps", "cone_hits", "obstacle_hits", "off_track", "off_track_at_m", "stopped",
       "cross_track_rms_m", "cross_track_max_m", "distance_m", "final_pose", "final_cross_track_m",
-      "final_cone_clearance_m", "sim_time_s", "wall_time_s", "latency_ms", "frames", "frames_dropped", "result"};
+      "min_cone_clearance_m", "final_cone_clearance_m", "sim_time_s", "wall_time_s", "latency_ms", "frames", "frames_dropped", "result"};
   EXPECT_EQ(keys, expected_keys) << text;
 
   EXPECT_EQ(d.at("track"), r.track);
@@ -355,6 +355,30 @@ TEST(LapEvaluatorTest, FinalClearanceIsTheGapToTheNearestConesFootprint) {
   EXPECT_NEAR(eval.clearance_m(pose, cone.x_m, cone.y_m), 0.5, 1e-9);
   EXPECT_LE(eval.final_cone_clearance_m(), 0.5 + 1e-9);
   EXPECT_EQ(eval.clearance_m({cone.x_m - front, cone.y_m, 0.0}, cone.x_m, cone.y_m), 0.0);
+}
+
+TEST(LapEvaluatorTest, TheSmallestClearanceOverTheRunIsKeptAndATouchMakesItZero) {
+  Track t = builtin_track();
+  t.cones = {t.cones[10]};  // the one cone, none of its neighbours along the boundary
+  kart::VehicleParams v;
+  LapEvalParams params;
+  params.cone_radius_m = 0.15;
+  params.cone_plate_half_width_m = 0.0;
+  LapEvaluator eval(t, v, params);
+  EXPECT_TRUE(std::isinf(eval.summary().min_cone_clearance_m));
+  const Cone cone = t.cones[0];
+  const double front = v.length_m - v.rear_overhang_m;
+  // Approaching head on: 0.9 m, then 0.4 m from the cone's edge, then back to 0.7 m: the smallest stays.
+  double time = 0.0;
+  for (double gap : {0.9, 0.4, 0.7}) {
+    eval.add(time, {cone.x_m - 0.15 - gap - front, cone.y_m, 0.0}, 1.0, 0.0);
+    time += 0.1;
+  }
+  EXPECT_NEAR(eval.summary().min_cone_clearance_m, 0.4, 1e-9);
+  EXPECT_EQ(eval.summary().cone_hits, 0);
+  eval.add(time, {cone.x_m - 0.1 - front, cone.y_m, 0.0}, 1.0, 0.0);
+  EXPECT_EQ(eval.summary().cone_hits, 1);
+  EXPECT_EQ(eval.summary().min_cone_clearance_m, 0.0);
 }
 
 TEST(LapEvaluatorTest, AnObstacleOnTheTrackCountsWhenTheOutlineTouchesItAndOnlyThen) {
