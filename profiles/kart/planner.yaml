@@ -54,3 +54,5 @@ planner:
     steering_candidates: 21      # angles tried across the steering range where the pursuit's arc would touch
     max_deviation_rad: 1.0       # at most this far from the pursuit's angle (1 rad: the whole steering range)
     stop_margin_m: 0.2           # the speed stops the body this short of what is left in the way
+    steering_dynamics: false     # true: sweep from the measured wheel angle with the steering's delay, lag and rate (docs/results.md)
+    min_dynamics_speed_mps: 0.5

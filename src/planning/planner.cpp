@@ -295,7 +295,7 @@ Planner::Clearance Planner::check_clearance(double v_meas) {
   return ahead;
 }
 
-GuardResult Planner::steer(const CostGrid& grid, const Clearance& ahead, double v_meas) {
+GuardResult Planner::steer(const CostGrid& grid, const Clearance& ahead, double v_meas, double steering_meas) {
   PlanDiagnostics& d = out_.diag;
   const std::size_t usable = ahead.usable;
   double steering = last_steering_rad_;
@@ -315,7 +315,7 @@ GuardResult Planner::steer(const CostGrid& grid, const Clearance& ahead, double 
   if (params_.guard.enabled && usable > 0) {
     const double needed = v_meas * ahead.response_s + v_meas * v_meas / (2.0 * params_.speed.decel_mps2) +
                           params_.guard.stop_margin_m;
-    guard = guard_.check(grid, steering, v_meas, d.lookahead_m, needed,
+    guard = guard_.check(grid, steering, {steering_meas, last_steering_rad_}, v_meas, d.lookahead_m, needed,
                          vehicle_.max_lat_accel_mps2 * params_.speed.lat_accel_margin);
     d.guard_hit = guard.hit;
     d.guard_steered = guard.steered;
@@ -438,7 +438,7 @@ const PlanOutput& Planner::step(const CostGrid& grid, const VehicleStateInput& s
   }
   // Steering: pure pursuit on the path up to the first blocked cell (never towards a goal beyond a wall), and the
   // kart's body along its arc.
-  const GuardResult guard = steer(grid, ahead, v_meas);
+  const GuardResult guard = steer(grid, ahead, v_meas, state.steering_rad);
   if (ahead.dead_end) return stop_at_dead_end(ahead, v_meas);
   if (!resume(ahead.clear, v_meas)) return out_;
   return drive(grid, ahead, guard, v_meas);

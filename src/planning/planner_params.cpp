@@ -95,6 +95,8 @@ PlannerParams load_planner(config::Reader& r, const VehicleParams& vehicle) {
     c.get("steering_candidates", p.guard.steering_candidates);
     c.get("max_deviation_rad", p.guard.max_deviation_rad);
     c.get("stop_margin_m", p.guard.stop_margin_m);
+    c.get("steering_dynamics", p.guard.steering_dynamics);
+    c.get("min_dynamics_speed_mps", p.guard.min_dynamics_speed_mps);
     c.finish();
   }
   r.finish();

@@ -36,6 +36,14 @@ struct FootprintGuardParams {
   double max_deviation_rad = 1.0;
   /// m. The kart plans to stand still this far short of where its body would touch.
   double stop_margin_m = 0.2;
+  /// Sweep the curve the wheels actually follow: from the measured road-wheel angle, towards the command in effect
+  /// for the actuation delay, then towards the angle tried, with the steering's lag and rate limit (vehicle.yaml),
+  /// at the measured speed. Off (the default): the arc of constant commanded angle. It models the kart better, yet
+  /// on 40 Formula Student tracks the laps came closer to the cones with it (median of the smallest gap 0.37-0.39 m
+  /// against 0.46-0.48 m, docs/results.md); why is not known.
+  bool steering_dynamics = false;
+  /// m/s. Lowest speed the steering's time is reckoned at (a kart at rest turns its wheels before it moves).
+  double min_dynamics_speed_mps = 0.5;
 
   void validate() const;
 };
@@ -58,17 +66,32 @@ class FootprintGuard {
   /// it is not a collision.
   double free_travel(const CostGrid& grid, double steering_rad, double horizon_m) const;
 
+  /// Where the wheels are when a new angle is commanded.
+  struct Wheels {
+    double measured_rad = 0.0;   ///< the road-wheel angle measured
+    double commanded_rad = 0.0;  ///< the angle commanded last, which they are turning towards
+  };
+
+  /// The same along the curve the wheels follow when `target_rad` is commanded now and the kart is at
+  /// `speed_mps`: towards the command in effect for the actuation delay, then towards the target, with the
+  /// first-order lag and the rate limit of vehicle.yaml (the constant-angle arc when steering_dynamics is off).
+  double free_travel(const CostGrid& grid, Wheels wheels, double target_rad, double speed_mps, double horizon_m) const;
+
   /// The pursuit's angle if its arc is free up to horizon_m; else the angle nearest it whose arc is free for
   /// needed_m (the stopping distance), within the grip at speed_mps (lateral acceleration at most
-  /// max_lat_accel_mps2); else the angle with the most room. Never throws, never allocates.
-  GuardResult check(const CostGrid& grid, double pursuit_steering_rad, double speed_mps, double horizon_m,
-                    double needed_m, double max_lat_accel_mps2) const;
+  /// max_lat_accel_mps2); else the angle with the most room. Every angle is swept from where the wheels are
+  /// (see steering_dynamics). Never throws, never allocates.
+  GuardResult check(const CostGrid& grid, double pursuit_steering_rad, Wheels wheels, double speed_mps,
+                    double horizon_m, double needed_m, double max_lat_accel_mps2) const;
 
  private:
   VehicleParams vehicle_;
   FootprintGuardParams params_;
   std::vector<double> outline_x_, outline_y_;  ///< the grown body's outline in base, every step_m
   double x_min_ = 0.0, x_max_ = 0.0, half_width_ = 0.0;
+
+  /// The body's outline at the rear axle's pose (px, py, th): true where it touches an obstacle cell.
+  bool touches(const CostGrid& grid, double px, double py, double th) const;
 };
 
 }  // namespace kart::planning

@@ -144,7 +144,7 @@ class Planner {
   StopReason grid_quality(const CostGrid& grid);
   Clearance check_clearance(double v_meas);
   // Pure pursuit, then the footprint guard: the result goes to drive() for the speed.
-  GuardResult steer(const CostGrid& grid, const Clearance& ahead, double v_meas);
+  GuardResult steer(const CostGrid& grid, const Clearance& ahead, double v_meas, double steering_meas);
   const PlanOutput& stop_at_dead_end(const Clearance& ahead, double v_meas);
   // The resume rule: counts clear frames; a stopped kart waits (startup or resuming) until it has enough.
   bool resume(bool clear, double v_meas);

@@ -34,9 +34,17 @@ void cone(CostGrid& g, double x, double y, double radius = 0.25) {
 
 VehicleParams kart_vehicle() { return VehicleParams{}; }  // 1.8 x 1.2 m, 0.3 m behind the rear axle, 1.05 m wheelbase
 
+/// The guard's geometry alone: arcs of constant angle (the wheels at the commanded angle at once).
 FootprintGuardParams guard_params() {
   FootprintGuardParams p;
   p.clearance_m = 0.05;
+  p.steering_dynamics = false;
+  return p;
+}
+
+FootprintGuardParams dynamics_params() {
+  FootprintGuardParams p = guard_params();
+  p.steering_dynamics = true;
   return p;
 }
 
@@ -46,7 +54,7 @@ TEST(FootprintGuard, AnEmptyGridIsFreeAtEveryAngle) {
   const CostGrid g = empty_grid();
   const FootprintGuard guard(kart_vehicle(), guard_params());
   for (double steer : {-0.4, -0.1, 0.0, 0.2, 0.43}) EXPECT_DOUBLE_EQ(guard.free_travel(g, steer, 6.0), 6.0) << steer;
-  const GuardResult r = guard.check(g, 0.1, 5.0, 6.0, 3.0, 6.6);
+  const GuardResult r = guard.check(g, 0.1, {0.1, 0.1}, 5.0, 6.0, 3.0, 6.6);
   EXPECT_FALSE(r.hit);
   EXPECT_FALSE(r.steered);
   EXPECT_DOUBLE_EQ(r.steering_rad, 0.1);
@@ -77,7 +85,7 @@ TEST(FootprintGuard, SteersToTheNearestAngleThatPassesAConeOnTheArc) {
   CostGrid g = empty_grid();
   cone(g, 3.5, -0.5);  // on the straight arc's right half
   const FootprintGuard guard(kart_vehicle(), guard_params());
-  const GuardResult r = guard.check(g, 0.0, 2.0, 5.0, 1.0, 6.6);
+  const GuardResult r = guard.check(g, 0.0, {0.0, 0.0}, 2.0, 5.0, 1.0, 6.6);
   EXPECT_TRUE(r.hit);
   EXPECT_TRUE(r.steered);
   EXPECT_GT(r.steering_rad, 0.0);  // to the left, away from the cone
@@ -93,7 +101,7 @@ TEST(FootprintGuard, AtSpeedOnlyTheAnglesTheGripAllowsAreTried) {
   for (double y = -2.0; y <= 2.0; y += 0.2) cone(g, 6.0, y, 0.15);  // a wall across, 6 m ahead
   const FootprintGuard guard(kart_vehicle(), guard_params());
   const double v = 10.0, max_lat = 6.6;
-  const GuardResult r = guard.check(g, 0.0, v, 8.0, 12.0, max_lat);
+  const GuardResult r = guard.check(g, 0.0, {0.0, 0.0}, v, 8.0, 12.0, max_lat);
   EXPECT_TRUE(r.hit);
   EXPECT_LE(v * v * std::fabs(std::tan(r.steering_rad)) / kart_vehicle().wheelbase_m, max_lat + 1e-9);
   EXPECT_LT(r.free_m, 8.0);  // no way past: the speed must stop it short of the wall
@@ -106,10 +114,54 @@ TEST(FootprintGuard, RoomToStopOnThePursuitsArcKeepsItsAngleWhenNoArcIsClear) {
   FootprintGuardParams p = guard_params();
   p.max_deviation_rad = 0.2;  // a tight circle would be free: it leads nowhere
   const FootprintGuard guard(kart_vehicle(), p);
-  const GuardResult r = guard.check(g, 0.05, 1.0, 8.0, 1.0, 6.6);  // room to stop: 3.3 m, 1 m needed
+  const GuardResult r = guard.check(g, 0.05, {0.05, 0.05}, 1.0, 8.0, 1.0, 6.6);  // room to stop: 3.3 m, 1 m needed
   EXPECT_TRUE(r.hit);
   EXPECT_FALSE(r.steered);
   EXPECT_DOUBLE_EQ(r.steering_rad, 0.05);
+}
+
+TEST(FootprintGuard, WithTheWheelsAlreadyAtTheCommandedAngleTheCurveIsTheConstantArc) {
+  CostGrid g = empty_grid();
+  cone(g, 4.0, 0.0);
+  cone(g, 2.5, 1.6);
+  const FootprintGuard arcs(kart_vehicle(), guard_params());
+  const FootprintGuard wheels(kart_vehicle(), dynamics_params());
+  for (double steer : {-0.3, -0.05, 0.0, 0.1, 0.3})
+    for (double v : {0.0, 3.0, 9.0})
+      EXPECT_NEAR(wheels.free_travel(g, {steer, steer}, steer, v, 6.0), arcs.free_travel(g, steer, 6.0), 1e-6)
+          << steer << " at " << v << " m/s";
+}
+
+TEST(FootprintGuard, AtSpeedTheWheelsStillTurnedSweepTheBodyOntoAConeTheCommandedArcPasses) {
+  // The wheels at 0.15 rad to the left, straight ahead commanded: until the steering's lag (0.15 s) has brought
+  // them back the kart keeps turning left. At 8 m/s that leaves it about 0.2 rad to the left, 0.75 m left of the
+  // straight line 5 m on; at walking pace the wheels are straight within a few centimetres.
+  CostGrid g = empty_grid();
+  cone(g, 5.0, 1.2);  // 0.3 m clear of the straight body's left side
+  const FootprintGuard arcs(kart_vehicle(), guard_params());
+  const FootprintGuard wheels(kart_vehicle(), dynamics_params());
+  EXPECT_DOUBLE_EQ(arcs.free_travel(g, 0.0, 6.0), 6.0);
+  EXPECT_DOUBLE_EQ(wheels.free_travel(g, {0.15, 0.15}, 0.0, 0.5, 6.0), 6.0);
+  EXPECT_LT(wheels.free_travel(g, {0.15, 0.15}, 0.0, 8.0, 6.0), 4.5);
+  // Off, the same sweep is the constant arc again.
+  EXPECT_DOUBLE_EQ(arcs.free_travel(g, {0.15, 0.15}, 0.0, 8.0, 6.0), 6.0);
+}
+
+TEST(FootprintGuard, ALaggingSteeringIsAnsweredWithAFirmerAngleThanThePursuits) {
+  // The same cone; the pursuit asks for straight ahead. The guard finds a curve that clears it by commanding
+  // right of straight, which brings the wheels back sooner, and no more than it needs.
+  CostGrid g = empty_grid();
+  cone(g, 5.0, 1.2);
+  const FootprintGuard wheels(kart_vehicle(), dynamics_params());
+  const double v = 8.0;
+  const GuardResult r = wheels.check(g, 0.0, {0.15, 0.15}, v, 6.0, 4.0, 8.8);
+  EXPECT_TRUE(r.hit);
+  EXPECT_TRUE(r.steered);
+  EXPECT_LT(r.steering_rad, 0.0);
+  EXPECT_DOUBLE_EQ(r.free_m, 6.0);
+  EXPECT_DOUBLE_EQ(wheels.free_travel(g, {0.15, 0.15}, r.steering_rad, v, 6.0), 6.0);
+  const double step = 2.0 * kart_vehicle().max_steering_rad / (dynamics_params().steering_candidates - 1);
+  EXPECT_LT(wheels.free_travel(g, {0.15, 0.15}, r.steering_rad + step, v, 6.0), 6.0);
 }
 
 TEST(FootprintGuard, ParametersAreChecked) {
@@ -124,6 +176,9 @@ TEST(FootprintGuard, ParametersAreChecked) {
   EXPECT_THROW(p.validate(), kart::config::ConfigError);
   p = FootprintGuardParams{};
   p.step_m = 0.0;
+  EXPECT_THROW(p.validate(), kart::config::ConfigError);
+  p = FootprintGuardParams{};
+  p.min_dynamics_speed_mps = 0.0;
   EXPECT_THROW(p.validate(), kart::config::ConfigError);
 }
 
@@ -146,6 +201,7 @@ TEST(FootprintGuard, TheShippedPlannerFileSetsItAndABadValueIsRefused) {
   EXPECT_TRUE(p.guard.enabled);
   EXPECT_EQ(p.guard.obstacle_cost, 100);
   EXPECT_DOUBLE_EQ(p.guard.max_deviation_rad, 1.0);
+  EXPECT_FALSE(p.guard.steering_dynamics);  // measured closer to the cones with it (docs/results.md)
   auto bad = kart::config::Reader::from_string("footprint_guard:\n  steering_candidates: 4\n");
   EXPECT_THROW(load_planner(bad, vehicle), kart::config::ConfigError);
   auto unknown = kart::config::Reader::from_string("footprint_guard:\n  clearence_m: 0.1\n");

@@ -437,15 +437,17 @@ TEST_F(PlannerTest, TheFootprintGuardSteersTheBodyPastAConeThePursuitsArcWouldTo
   const FootprintGuard body(vehicle, params.guard);
   const auto [off_steering, off_diag] = run(false);
   const double horizon = std::max(off_diag.lookahead_m, params.guard.min_horizon_m);
-  ASSERT_LT(body.free_travel(g, off_steering, horizon), horizon) << "the scenario must put the cone on the arc";
+  // The guard sweeps the curve the wheels follow from where they are (straight ahead, measured) at 3 m/s.
+  const auto sweep = [&](double steering, double horizon_m) { return body.free_travel(g, {0.0, 0.0}, steering, 3.0, horizon_m); };
+  ASSERT_LT(sweep(off_steering, horizon), horizon) << "the scenario must put the cone on the arc";
   const auto [on_steering, on_diag] = run(true);
   EXPECT_TRUE(on_diag.guard_hit);
   EXPECT_TRUE(on_diag.guard_steered);
   EXPECT_GT(on_steering, off_steering);  // to the left, away from the cone
   // More room on the arc driven than on the pursuit's, and the speed stops short of what is left in the way.
   const double on_horizon = std::max(on_diag.lookahead_m, params.guard.min_horizon_m);
-  EXPECT_GT(body.free_travel(g, on_steering, on_horizon), body.free_travel(g, off_steering, on_horizon) + 0.3);
-  EXPECT_DOUBLE_EQ(on_diag.guard_free_m, body.free_travel(g, on_steering, on_horizon));
+  EXPECT_GT(sweep(on_steering, on_horizon), sweep(off_steering, on_horizon) + 0.3);
+  EXPECT_DOUBLE_EQ(on_diag.guard_free_m, sweep(on_steering, on_horizon));
 }
 
 TEST_F(PlannerTest, SteadyStateStepDoesNotAllocate) {
