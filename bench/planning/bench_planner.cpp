@@ -22,7 +22,9 @@ namespace {
 
 using kart::CostGrid;
 
-CostGrid blurred_track(int size, double radius_m, bool left) {
+/// With `marks` the grid is what perception makes with the footprint-guard switch: the blur capped at 99 and
+/// 100 only on the cones' own cells, which the guard checks the body against; without, the blur saturates at 100.
+CostGrid blurred_track(int size, double radius_m, bool left, bool marks = false) {
   CostGrid g;
   g.rows = g.cols = size;
   g.resolution_m = 0.1;
@@ -67,33 +69,43 @@ CostGrid blurred_track(int size, double radius_m, bool left) {
     }
   g.cost.resize(occ.size());
   // Blurred cones 2 m apart leave a ridge of ~0.2 of the peak between them: gain 3.5 makes it a wall.
-  for (std::size_t i = 0; i < out.size(); ++i)
-    g.cost[i] = static_cast<std::int8_t>(std::lround(std::min(1.f, out[i] * 3.5f) * 100.f));
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const long c = std::lround(std::min(1.f, out[i] * 3.5f) * 100.f);
+    g.cost[i] = static_cast<std::int8_t>(!marks ? c : occ[i] > 0.f ? 100 : std::min(99L, c));
+  }
   return g;
 }
 
 // The four grids of a size, made once: Google Benchmark calls a benchmark several times while it sizes the run,
 // and blurring 800^2 grids each time would cost more than the benchmark.
-const std::vector<CostGrid>& track_grids(int size) {
-  static std::map<int, std::vector<CostGrid>> cache;
-  auto it = cache.find(size);
+const std::vector<CostGrid>& track_grids(int size, bool marks) {
+  static std::map<std::pair<int, bool>, std::vector<CostGrid>> cache;
+  auto it = cache.find({size, marks});
   if (it == cache.end())
-    it = cache.emplace(size, std::vector<CostGrid>{blurred_track(size, 25.0, true), blurred_track(size, 12.0, false),
-                                                    blurred_track(size, 40.0, false), blurred_track(size, 15.0, true)})
+    it = cache
+             .emplace(std::make_pair(size, marks),
+                      std::vector<CostGrid>{blurred_track(size, 25.0, true, marks), blurred_track(size, 12.0, false, marks),
+                                            blurred_track(size, 40.0, false, marks), blurred_track(size, 15.0, true, marks)})
              .first;
   return it->second;
 }
 
-void run(benchmark::State& state, int size, int max_expansions) {
-  std::vector<CostGrid> grids = track_grids(size);
+/// The footprint guard: off (the planner's step without it, comparable with the step before the guard existed),
+/// on over the saturated blur (every arc near a boundary touches), or on over perception's obstacle marks (what the
+/// kart runs).
+enum class Guard { off, blur, marks };
+
+void run(benchmark::State& state, int size, int max_expansions, Guard guard = Guard::blur) {
+  std::vector<CostGrid> grids = track_grids(size, guard == Guard::marks);
   kart::VehicleParams vehicle;
   kart::planning::PlannerParams params;
   params.expansion.max_expansions = std::min(max_expansions, size / 2 - 1);
+  params.guard.enabled = guard != Guard::off;
   kart::planning::Planner planner(params, vehicle);
   std::int64_t stamp = 1'700'000'000'000'000'000LL;
   std::vector<double> us;
   us.reserve(1 << 20);
-  std::size_t i = 0, driving = 0;
+  std::size_t i = 0, driving = 0, guard_hits = 0;
   double steps = 0.0;
   for (auto _ : state) {
     CostGrid& g = grids[i++ % grids.size()];
@@ -105,6 +117,7 @@ void run(benchmark::State& state, int size, int max_expansions) {
     const auto t1 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(out.steering_rad);
     driving += out.stop ? 0 : 1;
+    guard_hits += out.diag.guard_hit ? 1 : 0;
     steps += out.diag.expansions;
     if (us.size() < us.capacity()) us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
   }
@@ -118,10 +131,17 @@ void run(benchmark::State& state, int size, int max_expansions) {
   state.counters["expansions"] = params.expansion.max_expansions;
   state.counters["steps"] = steps / double(std::max<std::size_t>(1, i));  // expansions actually done, mean
   state.counters["cells"] = double(size) * double(size);
+  state.counters["guard_hits"] = double(guard_hits) / double(std::max<std::size_t>(1, i));
 }
 
 void BM_PlanGridSize(benchmark::State& state) { run(state, static_cast<int>(state.range(0)), 120); }
 BENCHMARK(BM_PlanGridSize)->Arg(200)->Arg(400)->Arg(800)->Unit(benchmark::kMicrosecond);
+
+void BM_PlanGridSizeNoGuard(benchmark::State& state) { run(state, static_cast<int>(state.range(0)), 120, Guard::off); }
+BENCHMARK(BM_PlanGridSizeNoGuard)->Arg(200)->Arg(400)->Arg(800)->Unit(benchmark::kMicrosecond);
+
+void BM_PlanGridSizeMarks(benchmark::State& state) { run(state, static_cast<int>(state.range(0)), 120, Guard::marks); }
+BENCHMARK(BM_PlanGridSizeMarks)->Arg(200)->Arg(400)->Arg(800)->Unit(benchmark::kMicrosecond);
 
 void BM_PlanMaxExpansions400(benchmark::State& state) { run(state, 400, static_cast<int>(state.range(0))); }
 BENCHMARK(BM_PlanMaxExpansions400)->Arg(30)->Arg(60)->Arg(120)->Arg(199)->Unit(benchmark::kMicrosecond);
@@ -139,6 +159,16 @@ BENCHMARK(BM_PlanScaleExpansions)
     ->Arg(50)
     ->Arg(100)
     ->Arg(200)
+    ->Arg(399)
+    ->Unit(benchmark::kMicrosecond);
+
+void BM_PlanScaleExpansionsNoGuard(benchmark::State& state) {
+  run(state, 800, static_cast<int>(state.range(0)), Guard::off);
+}
+BENCHMARK(BM_PlanScaleExpansionsNoGuard)
+    ->ArgName("max_expansions")
+    ->Arg(25)
+    ->Arg(100)
     ->Arg(399)
     ->Unit(benchmark::kMicrosecond);
 
