@@ -135,14 +135,17 @@ void write_report_json(const RunReport& report, const std::string& path) {
 RunExit run_exit(const RunReport& r) {
   if (r.off_track) return RunExit::off_track;
   if (r.cone_hits > 0 || r.obstacle_hits > 0) return RunExit::cone_hits;
-  if (r.result == "completed" || r.result == "reached the end of the open track") return RunExit::ok;
+  if (r.result == "completed" || r.result == "reached the end of the open track" ||
+      r.result == "stopped after the finish line")
+    return RunExit::ok;
   if (r.result == "stopped") return RunExit::stopped;
   if (r.result == "sim time limit" || r.result == "wall-clock limit") return RunExit::limit;
   return RunExit::error;
 }
 
 const char* run_exit_help() {
-  return "Exit codes: 0 every lap completed (or the open track's end reached) with no cone hit and never off track;\n"
+  return "Exit codes: 0 every lap completed (or the open track's end reached, or the kart stopped after its finish\n"
+         "  line) with no cone hit and never off track;\n"
          "  1 error (bad input, a participant died, the kart never armed, interrupted); 2 wrong command line;\n"
          "  3 the kart stopped before finishing; 4 the simulated-time or wall-clock limit ended the run;\n"
          "  5 the kart left the track; 6 the kart touched a cone (and never left the track).";

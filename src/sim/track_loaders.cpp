@@ -467,6 +467,7 @@ Track parse_fssim_yaml(const std::string& text, const TrackLoadOptions& o, const
       throw TrackError(at_line(where, line_of(n), "value " + n.Scalar() + " is out of range (|v| <= 1e5)"));
     return *v;
   };
+  std::vector<Point2> timekeeping;
   bool have_left = false, have_right = false;
   for (const auto& kv : root) {
     if (!kv.first.IsScalar()) throw TrackError(at_line(where, line_of(kv.first), "expected a key"));
@@ -484,7 +485,15 @@ Track parse_fssim_yaml(const std::string& text, const TrackLoadOptions& o, const
       track.start = {scalar(value[0]), scalar(value[1]), scalar(value[2])};
       continue;
     } else if (key == "tk_device") {
-      continue;  // timekeeping photocell positions: not part of the corridor
+      // Timekeeping photocells: not part of the corridor; on an open track the last line is the finish.
+      if (value.IsNull()) continue;
+      if (!value.IsSequence()) throw TrackError(at_line(where, line_of(value), "tk_device must be a list of [x, y]"));
+      for (const auto& p : value) {
+        if (!p.IsSequence() || p.size() < 2 || p.size() > 3)
+          throw TrackError(at_line(where, line_of(p), "a tk_device must be [x, y]"));
+        timekeeping.push_back({scalar(p[0]), scalar(p[1])});
+      }
+      continue;
     } else {
       throw TrackError(at_line(where, line_of(kv.first), "unknown key '" + key + "'"));
     }
@@ -498,6 +507,13 @@ Track parse_fssim_yaml(const std::string& text, const TrackLoadOptions& o, const
   }
   if (!have_left || !have_right) throw TrackError(where + ":1: cones_left and cones_right are required");
   recover_geometry(track, o, where);
+  if (!track.has_lap) {
+    for (const Point2& p : timekeeping) {
+      const double s_m = track.project(p.x_m, p.y_m).s_m;
+      // A photocell at the very end or past it marks no braking zone: the end stays the finish.
+      if (s_m > 0.0 && s_m < track.length_m - 1.0) track.finish_s_m = std::max(track.finish_s_m, s_m);
+    }
+  }
   return track;
 }
 

@@ -61,6 +61,10 @@ struct Track {
   std::vector<CentrelinePoint> centreline;  ///< ordered, first point at the start; not repeated when closed
   bool has_lap = false;                  ///< closed circuit (the last point connects back to the first)
   double length_m = 0.0;                 ///< centreline length, including the closing segment when closed
+  /// Open track: arc length of its finish line, before the end (an FSSIM layout's last timekeeping line: the
+  /// acceleration event's finish at 75 m, with its braking zone behind it up to the closing wall); -1 when it has
+  /// none, and then its end is the finish.
+  double finish_s_m = -1.0;
 
   /// Recomputes s_m along the centreline and length_m. Throws TrackError with fewer than 2 points.
   void finalize();

@@ -206,7 +206,10 @@ bool Session::finished(std::string& why) const {
   }
   if (armed_ && p_.standstill_end_s > 0 && standstill_since_s_ >= 0 &&
       model_.time_s() - standstill_since_s_ >= p_.standstill_end_s) {
-    why = "stopped";
+    // Past an open track's finish line the kart is meant to stop in the braking zone behind it (the acceleration
+    // event): standing still there, inside the track, is the run's end.
+    const bool after_finish = !track_.has_lap && track_.finish_s_m > 0.0 && s.progress_m >= track_.finish_s_m;
+    why = after_finish ? "stopped after the finish line" : "stopped";
     return true;
   }
   if (model_.time_s() >= p_.max_sim_time_s) {

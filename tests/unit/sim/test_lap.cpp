@@ -316,6 +316,8 @@ TEST(ReportTest, ExitCodeIsZeroOnlyForACleanFinish) {
   EXPECT_EQ(run_exit(r), RunExit::ok);
   r.result = "reached the end of the open track";
   EXPECT_EQ(run_exit(r), RunExit::ok);
+  r.result = "stopped after the finish line";
+  EXPECT_EQ(run_exit(r), RunExit::ok);
   r.result = "stopped";
   EXPECT_EQ(run_exit(r), RunExit::stopped);
   r.result = "sim time limit";

@@ -152,6 +152,38 @@ TEST(TrackLoaderTest, FssimYamlFromMemoryMatchesTheFile) {
 }
 
 namespace {
+/// An FSSIM acceleration layout: a straight 3.8 m wide, cones every 5 m up to a wall of orange cones at 100 m,
+/// photocells at 0 m and at `finish_x` (none with a negative value).
+std::string acceleration_yaml(double finish_x) {
+  std::string left = "cones_left:\n", right = "cones_right:\n", wall = "cones_orange:\n";
+  for (int x = 0; x <= 95; x += 5) {
+    left += "  - [" + std::to_string(x) + ", 1.9]\n";
+    right += "  - [" + std::to_string(x) + ", -1.9]\n";
+  }
+  for (double y : {-1.9, -0.95, 0.0, 0.95, 1.9}) wall += "  - [100.0, " + std::to_string(y) + "]\n";
+  std::string tk = "tk_device:\n  - [0.0, 2.4]\n  - [0.0, -2.4]\n";
+  if (finish_x >= 0.0)
+    tk += "  - [" + std::to_string(finish_x) + ", 2.4]\n  - [" + std::to_string(finish_x) + ", -2.4]\n";
+  return left + right + wall + tk + "starting_pose_front_wing: [-2.0, 0.0, 0.0]\n";
+}
+}  // namespace
+
+TEST(TrackLoaderTest, AnOpenFssimLayoutsLastPhotocellLineIsItsFinishWithTheBrakingZoneBehind) {
+  const Track t = load_track_text(acceleration_yaml(40.0), TrackFormat::fssim_yaml, {}, "accel");
+  ASSERT_FALSE(t.has_lap);
+  EXPECT_NEAR(t.finish_s_m, t.project(40.0, 0.0).s_m, 0.2);
+  EXPECT_GT(t.finish_s_m, 30.0);
+  EXPECT_LT(t.finish_s_m, t.length_m - 40.0);
+  // Without a photocell line before the end, the end is the finish.
+  EXPECT_EQ(load_track_text(acceleration_yaml(-1.0), TrackFormat::fssim_yaml, {}, "accel").finish_s_m, -1.0);
+  // A photocell given as anything but [x, y] is refused, with its line.
+  std::string bad = acceleration_yaml(-1.0);
+  bad.replace(bad.find("tk_device:\n  - [0.0, 2.4]"), std::string("tk_device:\n  - [0.0, 2.4]").size(),
+              "tk_device:\n  - [0.0]");
+  EXPECT_THROW(load_track_text(bad, TrackFormat::fssim_yaml, {}, "accel"), TrackError);
+}
+
+namespace {
 std::string error_of(const std::string& text, TrackFormat format) {
   try {
     load_track_text(text, format, {}, "bad.txt");
