@@ -86,6 +86,17 @@ void path(const std::uint8_t* d, std::size_t n) {
   }
 }
 
+void goal(const std::uint8_t* d, std::size_t n) {
+  geometry_msgs::msg::PointStamped msg;
+  if (!deserialise<geometry_msgs::msg::PointStampedPubSubType>(d, n, msg)) return;
+  control::PathPoint g;
+  std::int64_t stamp_ns = 0;
+  from_msg(msg, g, stamp_ns);
+  require((g.x_m == msg.point().x() || std::isnan(msg.point().x())) &&
+          (g.y_m == msg.point().y() || std::isnan(msg.point().y())));
+  require(stamp_ns == from_time(msg.header().stamp()));
+}
+
 void state(const std::uint8_t* d, std::size_t n) {
   kart_msgs::msg::VehicleState msg;
   if (!deserialise<kart_msgs::msg::VehicleStatePubSubType>(d, n, msg)) return;
@@ -129,12 +140,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size == 0) return 0;
   const std::uint8_t* d = data + 1;
   const std::size_t n = size - 1;
-  switch (data[0] % 5) {
+  switch (data[0] % 6) {
     case 0: kart::dds::cloud(d, n); break;
     case 1: kart::dds::grid(d, n); break;
     case 2: kart::dds::command(d, n); break;
     case 3: kart::dds::path(d, n); break;
     case 4: kart::dds::state(d, n); break;
+    case 5: kart::dds::goal(d, n); break;
   }
   return 0;
 }

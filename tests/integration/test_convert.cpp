@@ -195,6 +195,31 @@ TEST(ConvertGoalTest, GoalIsAPointInBase) {
   EXPECT_EQ(msg.point().z(), 0.0);
 }
 
+TEST(ConvertGoalTest, RoundTripGivesThePointAndStampBack) {
+  geometry_msgs::msg::PointStamped msg;
+  to_msg(control::PathPoint{6.5, 0.75}, kStampNs, msg);
+  control::PathPoint goal{9.0, 9.0};
+  std::int64_t stamp_ns = 0;
+  from_msg(msg, goal, stamp_ns);
+  EXPECT_EQ(goal.x_m, 6.5);
+  EXPECT_EQ(goal.y_m, 0.75);
+  EXPECT_EQ(stamp_ns, kStampNs);
+}
+
+TEST(ConvertGoalTest, ZIsIgnoredAndNonFiniteValuesAreCopiedForTheViewerNotToDraw) {
+  geometry_msgs::msg::PointStamped msg;
+  msg.header().stamp(to_time(kStampNs));
+  msg.point().x(kNaN);
+  msg.point().y(-kInf);
+  msg.point().z(3.0);  // the goal is a point on the ground
+  control::PathPoint goal;
+  std::int64_t stamp_ns = 0;
+  from_msg(msg, goal, stamp_ns);
+  EXPECT_TRUE(std::isnan(goal.x_m));
+  EXPECT_EQ(goal.y_m, -kInf);
+  EXPECT_EQ(stamp_ns, kStampNs);
+}
+
 // --- Vehicle state ---------------------------------------------------------------------------------------
 
 drive::VehicleStatus sample_status() {

@@ -217,6 +217,11 @@ void to_msg(const control::PathPoint& goal_base, std::int64_t stamp_ns, geometry
   msg.point().z(0.0);
 }
 
+void from_msg(const geometry_msgs::msg::PointStamped& msg, control::PathPoint& goal_base, std::int64_t& stamp_ns) {
+  goal_base = {msg.point().x(), msg.point().y()};
+  stamp_ns = from_time(msg.header().stamp());
+}
+
 // The supervisor's stop states are the message's.
 static_assert(kart_msgs::msg::VehicleState_Constants::STOP_NONE == 0 &&
               kart_msgs::msg::VehicleState_Constants::STOP_BRAKING == 1 &&

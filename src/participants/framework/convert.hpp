@@ -67,6 +67,9 @@ void from_msg(const nav_msgs::msg::Path& msg, std::vector<control::PathPoint>& p
 
 /// The goal point in `base`, stamped `stamp_ns`, z 0.
 void to_msg(const control::PathPoint& goal_base, std::int64_t stamp_ns, geometry_msgs::msg::PointStamped& msg);
+/// Reads the goal's x and y (frame `base` assumed, as the planner writes it) and its stamp. Non-finite values are
+/// copied: the viewer does not draw such a goal (viz::Renderer).
+void from_msg(const geometry_msgs::msg::PointStamped& msg, control::PathPoint& goal_base, std::int64_t& stamp_ns);
 
 /// The driver's state: stamped `stamp_ns` (wall clock when it is published), frame `base`; mode MODE_AUTONOMOUS
 /// while armed, else MODE_MANUAL. `frames_sent` is the CAN bus's count, which the supervisor does not keep.
