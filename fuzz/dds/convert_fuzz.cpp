@@ -59,7 +59,8 @@ void grid(const std::uint8_t* d, std::size_t n) {
     require(g.rows > 0 && g.cols > 0 && g.cost.size() == std::size_t(g.rows) * std::size_t(g.cols) &&
             g.resolution_m > 0.0);
   else
-    require(reason != nullptr);
+    require(reason != nullptr && g.cost.empty() && g.quality == GridQuality::empty &&
+            g.stamp_ns == from_time(msg.header().stamp()));
 }
 
 void command(const std::uint8_t* d, std::size_t n) {

@@ -22,7 +22,8 @@ constexpr std::int64_t kStampNs = 1'700'000'000'250'000'000;
 constexpr std::int32_t kStampSec = 1'700'000'000;
 constexpr std::uint32_t kStampNanosec = 250'000'000;
 
-void expect_header(const std_msgs::msg::Header& h) {
+template <typename H>  // std_msgs' header or the bounded types' twin of it
+void expect_header(const H& h) {
   EXPECT_EQ(h.stamp().sec(), kStampSec);
   EXPECT_EQ(h.stamp().nanosec(), kStampNanosec);
   EXPECT_EQ(h.frame_id(), "base");
@@ -42,6 +43,116 @@ TEST(ConvertCloudTest, FieldOffsetNearIntMaxIsBeyondThePoint) {
   ASSERT_NE(reason, nullptr);
   EXPECT_STREQ(reason, "a field lies beyond point_step");
   EXPECT_TRUE(cloud.points.empty());
+}
+
+// --- Cost grid -------------------------------------------------------------------------------------------
+
+CostGrid sample_grid() {
+  CostGrid g;
+  g.rows = 3;
+  g.cols = 2;
+  g.resolution_m = 0.25;
+  g.origin_x_m = -0.5;
+  g.origin_y_m = 0.25;
+  g.cost = {0, 50, 100, -1, 7, 99};
+  g.quality = GridQuality::ok;
+  g.stamp_ns = kStampNs;
+  return g;
+}
+
+TEST(ConvertGridTest, RoundTripGivesTheGridBack) {
+  kart_bounded::msg::OccupancyGrid msg;
+  to_msg(sample_grid(), msg);
+  expect_header(msg.header());
+  EXPECT_EQ(msg.info().width(), 2u);
+  EXPECT_EQ(msg.info().height(), 3u);
+  CostGrid back;
+  back.seq = 17;  // the sample's, set by the caller
+  const char* reason = "";
+  ASSERT_TRUE(from_msg(msg, back, &reason)) << reason;
+  EXPECT_EQ(back.rows, 3);
+  EXPECT_EQ(back.cols, 2);
+  EXPECT_EQ(back.resolution_m, 0.25);
+  EXPECT_EQ(back.origin_x_m, -0.5);
+  EXPECT_EQ(back.origin_y_m, 0.25);
+  EXPECT_EQ(back.cost, (std::vector<std::int8_t>{0, 50, 100, -1, 7, 99}));
+  EXPECT_EQ(back.quality, GridQuality::ok);
+  EXPECT_EQ(back.stamp_ns, kStampNs);
+  EXPECT_EQ(back.seq, 17u);
+}
+
+TEST(ConvertGridTest, EveryCellUnknownIsAnEmptyGrid) {
+  CostGrid g = sample_grid();
+  g.cost.assign(g.cost.size(), -1);
+  kart_bounded::msg::OccupancyGrid msg;
+  to_msg(g, msg);
+  CostGrid back;
+  ASSERT_TRUE(from_msg(msg, back, nullptr));
+  EXPECT_EQ(back.quality, GridQuality::empty);
+}
+
+TEST(ConvertGridTest, RefusedGridKeepsItsStatedSizeAndStampWithNoCells) {
+  kart_bounded::msg::OccupancyGrid msg;
+  to_msg(sample_grid(), msg);
+  msg.data().pop_back();  // 5 costs for 3 x 2 cells
+  CostGrid grid = sample_grid();
+  grid.resolution_m = 0.5;
+  grid.stamp_ns = 1;
+  grid.seq = 17;
+  const char* reason = nullptr;
+  EXPECT_FALSE(from_msg(msg, grid, &reason));
+  ASSERT_NE(reason, nullptr);
+  EXPECT_STREQ(reason, "width * height != data length");
+  EXPECT_EQ(grid.rows, 3);
+  EXPECT_EQ(grid.cols, 2);
+  EXPECT_TRUE(grid.cost.empty());
+  EXPECT_EQ(grid.quality, GridQuality::empty);
+  EXPECT_EQ(grid.stamp_ns, kStampNs);
+  EXPECT_EQ(grid.resolution_m, 0.5);  // left as it was
+  EXPECT_EQ(grid.seq, 17u);
+  EXPECT_FALSE(from_msg(msg, grid, nullptr));  // no reason asked for: still refused
+}
+
+TEST(ConvertGridTest, ResolutionOrientationAndNoCellsAreRefusedWithAReason) {
+  using Grid = kart_bounded::msg::OccupancyGrid;
+  struct Case {
+    const char* name;
+    void (*spoil)(Grid&);
+    const char* reason;
+  };
+  const Case cases[] = {
+      {"zero resolution", [](Grid& m) { m.info().resolution(0.f); }, "resolution is not positive"},
+      {"NaN resolution", [](Grid& m) { m.info().resolution(std::numeric_limits<float>::quiet_NaN()); },
+       "resolution is not positive"},
+      {"infinite resolution", [](Grid& m) { m.info().resolution(std::numeric_limits<float>::infinity()); },
+       "resolution is not positive"},
+      {"no rotation",
+       [](Grid& m) {
+         m.info().origin().orientation().z(0.0);
+         m.info().origin().orientation().w(1.0);
+       },
+       "the origin is not rotated by -90 deg about z (rows must run forward)"},
+      {"no cells",
+       [](Grid& m) {
+         m.info().width(0);
+         m.info().height(0);
+         m.data().clear();
+       },
+       "the grid has no cells"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    kart_bounded::msg::OccupancyGrid msg;
+    to_msg(sample_grid(), msg);
+    c.spoil(msg);
+    CostGrid grid = sample_grid();
+    const char* reason = nullptr;
+    EXPECT_FALSE(from_msg(msg, grid, &reason));
+    ASSERT_NE(reason, nullptr);
+    EXPECT_STREQ(reason, c.reason);
+    EXPECT_TRUE(grid.cost.empty());
+    EXPECT_EQ(grid.quality, GridQuality::empty);
+  }
 }
 
 // --- Command ---------------------------------------------------------------------------------------------

@@ -141,11 +141,16 @@ void to_msg(const CostGrid& grid, kart_bounded::msg::OccupancyGrid& msg) {
 }
 
 bool from_msg(const kart_bounded::msg::OccupancyGrid& msg, CostGrid& grid, const char** reason) {
+  const auto& info = msg.info();
   auto fail = [&](const char* why) {
     if (reason) *reason = why;
+    grid.rows = static_cast<int>(info.height());
+    grid.cols = static_cast<int>(info.width());
+    grid.cost.clear();
+    grid.quality = GridQuality::empty;
+    grid.stamp_ns = from_time(msg.header().stamp());
     return false;
   };
-  const auto& info = msg.info();
   if (!(info.resolution() > 0.f) || !std::isfinite(info.resolution())) return fail("resolution is not positive");
   if (static_cast<std::uint64_t>(info.width()) * info.height() != msg.data().size())
     return fail("width * height != data length");

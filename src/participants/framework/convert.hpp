@@ -46,7 +46,9 @@ void reserve(PointCloud& cloud, std::size_t points = kReservedCloudPoints);
 void to_msg(const CostGrid& grid, kart_bounded::msg::OccupancyGrid& msg);
 /// Reads an OccupancyGrid; returns false with a reason when it is not a grid the planner may use
 /// (sizes that do not match the data length, non-positive or NaN resolution, an origin not in the expected
-/// orientation). Unknown cells (-1) stay -1.
+/// orientation). Unknown cells (-1) stay -1. A refused grid keeps what the message says of itself, for the consumer
+/// to report: rows = height, cols = width and the stamp, with no cells and quality empty (resolution, origin and
+/// seq are left as they were).
 bool from_msg(const kart_bounded::msg::OccupancyGrid& msg, CostGrid& grid, const char** reason);
 
 /// The planner's command: stamped `stamp_ns` (the source cloud's stamp), frame `base`; steering, speed and
