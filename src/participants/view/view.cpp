@@ -67,7 +67,7 @@ struct Latest {
   CostGrid grid;
   std::uint64_t grids = 0;  // grids received (valid or not)
   std::uint64_t malformed = 0;
-  std::vector<viz::PointBase> path;
+  std::vector<control::PathPoint> path;  // as convert reads it; the renderer's points are made for each frame
   std::int64_t path_stamp_ns = -1;
   std::optional<viz::PointBase> goal;
   std::int64_t goal_stamp_ns = -1;
@@ -89,6 +89,9 @@ struct Frame {
 // The path and goal belong to the frame only when the planner derived them from this very grid (same source
 // stamp): a frame the planner answered with a stop has no path, and an older one would be misleading.
 bool same_source(std::int64_t a_ns, std::int64_t b_ns) { return a_ns >= 0 && std::llabs(a_ns - b_ns) <= 1'000'000; }
+
+// The renderer's point for a path or goal point as convert reads it (both in `base`).
+viz::PointBase to_viz(const control::PathPoint& p) { return {p.x_m, p.y_m}; }
 
 // Highgui (Qt here) aborts the process when it cannot reach a display; find out first and say so in one line.
 std::optional<std::string> display_problem() {
@@ -123,8 +126,9 @@ void take_frame(Latest& latest, Frame& f) {
   f.grid.stamp_ns = latest.grid.stamp_ns;
   f.grid.seq = latest.grid.seq;
   const bool path_matches = same_source(latest.path_stamp_ns, latest.grid.stamp_ns);
-  if (path_matches) f.path.assign(latest.path.begin(), latest.path.end());
-  else f.path.clear();
+  f.path.clear();  // keeps f's capacity
+  if (path_matches)
+    for (const control::PathPoint& p : latest.path) f.path.push_back(to_viz(p));
   f.goal = same_source(latest.goal_stamp_ns, latest.grid.stamp_ns) ? latest.goal : std::nullopt;
   const std::int64_t now = clock::mono_ns();
   f.state = latest.state;
@@ -159,13 +163,10 @@ int run(const Options& o, const dds::StopToken& stop) {
         std::lock_guard<std::mutex> lock(latest.mutex);
         const char* reason = "";
         if (!dds::from_msg(m, latest.grid, &reason)) {
-          // Shown as a malformed grid (the panel says so) rather than the last good one.
+          // Shown as a malformed grid (the panel says so) rather than the last good one: a refused grid keeps the
+          // size and stamp the message states, with no cells.
           ++latest.malformed;
           KART_LOG_RATE_LIMITED(log::Level::warn, kLog, "grid rejected: %s", reason);
-          latest.grid.rows = static_cast<int>(m.info().height());
-          latest.grid.cols = static_cast<int>(m.info().width());
-          latest.grid.cost.clear();
-          latest.grid.stamp_ns = dds::from_time(m.header().stamp());
         }
         ++latest.grids;
         latest.changed.notify_all();
@@ -173,22 +174,20 @@ int run(const Options& o, const dds::StopToken& stop) {
   auto path_reader = participant.make_reader(
       dds::kPathTopic.read_with(kViewerReader), [&](const nav_msgs::msg::Path& m, const SampleInfo&) {
         std::lock_guard<std::mutex> lock(latest.mutex);
-        latest.path.resize(m.poses().size());
-        for (std::size_t i = 0; i < m.poses().size(); ++i) {
-          const auto& p = m.poses()[i].pose().position();
-          latest.path[i] = viz::PointBase{p.x(), p.y()};
-        }
-        latest.path_stamp_ns = dds::from_time(m.header().stamp());
+        dds::from_msg(m, latest.path, latest.path_stamp_ns);
       });
   auto goal_reader = participant.make_reader(
       dds::kGoalTopic.read_with(kViewerReader), [&](const geometry_msgs::msg::PointStamped& m, const SampleInfo&) {
+        control::PathPoint goal;
         std::lock_guard<std::mutex> lock(latest.mutex);
-        latest.goal = viz::PointBase{m.point().x(), m.point().y()};
-        latest.goal_stamp_ns = dds::from_time(m.header().stamp());
+        dds::from_msg(m, goal, latest.goal_stamp_ns);
+        latest.goal = to_viz(goal);
         latest.changed.notify_all();
       });
   auto state_reader = participant.make_reader(
       dds::kVehicleStateTopic.read_with(kViewerReader), [&](const kart_msgs::msg::VehicleState& m, const SampleInfo&) {
+        // Read here rather than with convert's from_msg into drive::VehicleStatus, which refuses a mode or
+        // stop_state outside the IDL's constants: the viewer shows such a state, with its stop state unknown.
         std::lock_guard<std::mutex> lock(latest.mutex);
         if (!latest.state) latest.state.emplace();
         viz::KartState& s = *latest.state;
@@ -205,9 +204,10 @@ int run(const Options& o, const dds::StopToken& stop) {
   auto cmd_reader = participant.make_reader(
       dds::kCmdTopic.read_with(kViewerReader),
       [&](const ackermann_msgs::msg::AckermannDriveStamped& m, const SampleInfo&) {
+        drive::CommandIn c;
+        dds::from_msg(m, c);
         std::lock_guard<std::mutex> lock(latest.mutex);
-        latest.command = viz::DriveCommand{m.drive().speed(), m.drive().steering_angle(), m.drive().acceleration(),
-                                           NAN};
+        latest.command = viz::DriveCommand{c.speed_mps, c.steering_rad, c.acceleration_mps2, NAN};
         latest.command_mono_ns = clock::mono_ns();
       });
   KART_LOG_INFO(kLog, "reading %s, %s, %s, %s and %s with profile '%s'; no writers", dds::topic::kCostmap,
