@@ -514,5 +514,71 @@ TEST(ConvertVehicleStateTest, OdometryIsUnknownWhenSpeedOrSteeringIsNotFinite) {
   EXPECT_TRUE(odo.known);
 }
 
+// --- Driver request --------------------------------------------------------------------------------------
+
+namespace DR = kart_msgs::msg::DriverRequest_Constants;
+
+TEST(ConvertRequestTest, StopFillsEveryField) {
+  drive::Request request;
+  request.kind = drive::RequestKind::stop;
+  request.trip_count = 4;
+  request.requested_by = "kart request";
+  request.reason = "cone on the track";
+  kart_msgs::msg::DriverRequest msg;
+  // Left over from an earlier request: each must be overwritten.
+  msg.header().frame_id("base");
+  msg.kind(DR::REARM);
+  msg.trip_count(99);
+  msg.requested_by("someone else");
+  msg.reason("an older reason");
+  to_msg(request, kStampNs, msg);
+  EXPECT_EQ(msg.header().stamp().sec(), kStampSec);
+  EXPECT_EQ(msg.header().stamp().nanosec(), kStampNanosec);
+  EXPECT_EQ(msg.header().frame_id(), "");  // a request is of no frame
+  EXPECT_EQ(msg.kind(), DR::STOP);
+  EXPECT_EQ(msg.trip_count(), 4u);
+  EXPECT_EQ(msg.requested_by(), "kart request");
+  EXPECT_EQ(msg.reason(), "cone on the track");
+}
+
+TEST(ConvertRequestTest, RearmIsTheMessagesConstant) {
+  drive::Request request;
+  request.kind = drive::RequestKind::rearm;
+  request.trip_count = 7;
+  kart_msgs::msg::DriverRequest msg;
+  to_msg(request, kStampNs, msg);
+  EXPECT_EQ(msg.kind(), DR::REARM);
+  EXPECT_EQ(msg.trip_count(), 7u);
+  EXPECT_EQ(msg.requested_by(), "");
+  EXPECT_EQ(msg.reason(), "");
+}
+
+TEST(ConvertRequestTest, TheDriverAnswersWhatWasSentAndAKindOutsideTheConstantsAsUnknown) {
+  const std::string dbc = std::string(KART_SOURCE_DIR) + "/profiles/can/kart.dbc";
+  drive::DriveParams params;
+  params.watchdog.start_armed = true;
+  drive::Supervisor sup(params, VehicleParams{}, can::make_codec(VehicleParams{}, dbc));
+  kart_msgs::msg::DriverRequest msg;
+  drive::Request request;
+
+  request.kind = drive::RequestKind::stop;
+  to_msg(request, kStampNs, msg);
+  EXPECT_EQ(sup.on_request(msg.kind(), msg.trip_count(), 1'000'000).verdict, drive::RequestVerdict::stopped);
+
+  request.kind = drive::RequestKind::rearm;
+  request.trip_count = static_cast<std::uint32_t>(sup.watchdog_stats().trips) + 1;  // a trip the driver has not had
+  to_msg(request, kStampNs, msg);
+  EXPECT_EQ(sup.on_request(msg.kind(), msg.trip_count(), 2'000'000).verdict, drive::RequestVerdict::wrong_trip_count);
+  request.trip_count = static_cast<std::uint32_t>(sup.watchdog_stats().trips);
+  to_msg(request, kStampNs, msg);
+  EXPECT_EQ(sup.on_request(msg.kind(), msg.trip_count(), 3'000'000).verdict, drive::RequestVerdict::rearm_answered);
+
+  // Not a kind of the enum: copied as its value, and the driver answers it as unknown rather than acting on it.
+  request.kind = static_cast<drive::RequestKind>(7);
+  to_msg(request, kStampNs, msg);
+  EXPECT_EQ(msg.kind(), 7);
+  EXPECT_EQ(sup.on_request(msg.kind(), msg.trip_count(), 4'000'000).verdict, drive::RequestVerdict::unknown_kind);
+}
+
 }  // namespace
 }  // namespace kart::dds

@@ -73,6 +73,14 @@ struct CommandResult {
 /// rt/kart/driver/request kinds (kart_msgs/msg/DriverRequest).
 enum class RequestKind : std::uint8_t { stop = 1, rearm = 2 };
 
+/// A request to the driver as an operator or a participant sends it (kart_msgs/msg/DriverRequest).
+struct Request {
+  RequestKind kind = RequestKind::stop;
+  std::uint32_t trip_count = 0;  ///< for a re-arm: the trips the driver reports (see the re-arm rule)
+  std::string requested_by;      ///< who asks, for the driver's log
+  std::string reason;
+};
+
 /// rearm_answered: the watchdog answered (RequestResult::rearm); wrong_trip_count: refused before it.
 enum class RequestVerdict : std::uint8_t { stopped, rearm_answered, wrong_trip_count, unknown_kind };
 

@@ -288,4 +288,17 @@ void from_msg(const kart_msgs::msg::VehicleState& msg, double wheelbase_m, perce
   odometry.yaw_rate_radps = v * std::tan(delta) / wheelbase_m;
 }
 
+// The supervisor's request kinds are the message's.
+static_assert(static_cast<std::uint8_t>(drive::RequestKind::stop) == kart_msgs::msg::DriverRequest_Constants::STOP &&
+              static_cast<std::uint8_t>(drive::RequestKind::rearm) == kart_msgs::msg::DriverRequest_Constants::REARM);
+
+void to_msg(const drive::Request& request, std::int64_t stamp_ns, kart_msgs::msg::DriverRequest& msg) {
+  msg.header().stamp(to_time(stamp_ns));
+  msg.header().frame_id("");
+  msg.kind(static_cast<std::uint8_t>(request.kind));
+  msg.trip_count(request.trip_count);
+  msg.requested_by(request.requested_by);
+  msg.reason(request.reason);
+}
+
 }  // namespace kart::dds

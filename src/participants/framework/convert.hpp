@@ -88,4 +88,9 @@ void from_msg(const kart_msgs::msg::VehicleState& msg, planning::VehicleStateInp
 /// speed * tan(steering) / wheelbase. `known` is false when speed or steering is not finite.
 void from_msg(const kart_msgs::msg::VehicleState& msg, double wheelbase_m, perception::Odometry& odometry);
 
+/// A request to the driver, stamped `stamp_ns` (wall clock when it is sent), frame_id empty (a request is of no
+/// frame). The kind is copied as its value: the driver answers one that is not STOP or REARM as unknown
+/// (drive::RequestVerdict::unknown_kind).
+void to_msg(const drive::Request& request, std::int64_t stamp_ns, kart_msgs::msg::DriverRequest& msg);
+
 }  // namespace kart::dds
