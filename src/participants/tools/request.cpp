@@ -36,13 +36,13 @@ int run_request(const RequestOptions& o, const StopToken& stop) {
       return 3;
     }
   }
+  drive::Request request;
+  request.kind = o.kind == "stop" ? drive::RequestKind::stop : drive::RequestKind::rearm;
+  request.trip_count = static_cast<std::uint32_t>(std::max<std::int64_t>(0, trips.load()));
+  request.requested_by = "kart request";
+  request.reason = o.reason;
   kart_msgs::msg::DriverRequest req;
-  req.header().stamp(to_time(clock::wall_ns()));
-  req.kind(o.kind == "stop" ? kart_msgs::msg::DriverRequest_Constants::STOP
-                             : kart_msgs::msg::DriverRequest_Constants::REARM);
-  req.trip_count(static_cast<std::uint32_t>(std::max<std::int64_t>(0, trips.load())));
-  req.requested_by("kart request");
-  req.reason(o.reason);
+  to_msg(request, clock::wall_ns(), req);
   if (!writer.write(req)) {
     std::fprintf(stderr, "kart request: the write failed\n");
     return 1;
@@ -55,7 +55,7 @@ int run_request(const RequestOptions& o, const StopToken& stop) {
   }
   namespace C = kart_msgs::msg::VehicleState_Constants;
   const int s = stop_state.load();
-  std::printf("sent %s (trip count %u); the driver's state: %s\n", o.kind.c_str(), req.trip_count(),
+  std::printf("sent %s (trip count %u); the driver's state: %s\n", o.kind.c_str(), request.trip_count,
               s == C::STOP_NONE      ? "armed"
               : s == C::STOP_BRAKING ? "braking"
               : s == C::STOP_LATCHED ? "latched"
