@@ -15,6 +15,7 @@
 #include "kart/common/clock.hpp"
 #include "kart/common/log.hpp"
 #include "kart/common/vehicle.hpp"
+#include "kart/drive/supervisor.hpp"
 #include "kart/planning/planner.hpp"
 
 namespace kart::planner_participant {
@@ -141,10 +142,8 @@ int run(const Options& o, const dds::StopToken& stop) {
   }
   // Going away: tell the driver to brake now rather than let its watchdog notice the silence.
   kart_msgs::msg::DriverRequest stop_request;
-  stop_request.header().stamp(dds::to_time(clock::wall_ns()));
-  stop_request.kind(kart_msgs::msg::DriverRequest_Constants::STOP);
-  stop_request.requested_by("kart_planner");
-  stop_request.reason("planner shutting down");
+  dds::to_msg(drive::Request{drive::RequestKind::stop, 0, "kart_planner", "planner shutting down"}, clock::wall_ns(),
+              stop_request);
   request_writer.write(stop_request);
   KART_LOG_INFO(kLog, "stopping after %llu frames; asked the driver to stop", static_cast<unsigned long long>(frames));
   (void)grid_reader;

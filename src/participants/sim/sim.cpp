@@ -261,11 +261,9 @@ int run(const Options& o, const dds::StopToken& stop) {
         if (now - last_rearm_ns.load() < 300'000'000LL) return;  // one request per 0.3 s while it stays latched
         last_rearm_ns.store(now);
         kart_msgs::msg::DriverRequest req;
-        req.header().stamp(dds::to_time(clock::wall_ns()));
-        req.kind(kart_msgs::msg::DriverRequest_Constants::REARM);
-        req.trip_count(status.trip_count);
-        req.requested_by("kart_sim");
-        req.reason("simulated operator: the kart stands latched");
+        dds::to_msg(drive::Request{drive::RequestKind::rearm, status.trip_count, "kart_sim",
+                                   "simulated operator: the kart stands latched"},
+                    clock::wall_ns(), req);
         request_writer.write(req);
       });
 
