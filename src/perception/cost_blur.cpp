@@ -83,6 +83,8 @@ struct CostBlur::Impl {
   std::array<std::array<int, 2>, kMaxCones> nearest{};
   std::array<std::array<int, 2>, kMaxCones> pair{};
   std::array<double, kMaxCones> pair_score{};
+  std::array<std::array<int, 2>, kMaxCones> repaired{};
+  std::array<double, kMaxCones> repaired_score{};
   std::array<int, kMaxCones> loose_end_link{};
   std::vector<std::uint32_t> linked_cells;
   std::vector<float> linked_weights;
@@ -91,10 +93,49 @@ struct CostBlur::Impl {
   std::vector<cv::Vec4d> all_links;   // every link, centroid to centroid (row, col, row, col), for the obstacles' marks
 
   TrackEstimate estimate(const cv::Mat& occ8);
+  /// The boundary pair of cone i among the first n grid cones, leaving out skip_a and skip_b (-1: none): the two
+  /// within link_pair_max_m on the most nearly opposite sides of it, nearer ones first; its score (lower is
+  /// straighter), 1e18 and {-1, -1} when there is none.
+  double choose_pair(int i, int n, int skip_a, int skip_b, std::array<int, 2>& out) const;
   int add_links(const cv::Mat& occ8, const std::vector<std::uint32_t>& occupied, double max_link_m, double sx,
                 double sy);
   void blur(const std::vector<std::uint32_t>& occupied, double sigma_along_cells, double sigma_across_cells);
 };
+
+double CostBlur::Impl::choose_pair(int i, int n, int skip_a, int skip_b, std::array<int, 2>& out) const {
+  out = {-1, -1};
+  const double pair_cells = params.link_pair_max_m / resolution_m;
+  if (pair_cells <= 0.0) return 1e18;
+  const double pair_cos = std::cos(params.link_pair_min_angle_deg * kTwoPi / 360.0);
+  // Candidates: the cones within reach (a boundary cone has a handful).
+  constexpr int kMaxCandidates = 16;
+  int cand[kMaxCandidates];
+  double cr[kMaxCandidates], cc[kMaxCandidates], cd[kMaxCandidates];
+  int k = 0;
+  for (int a = 0; a < n && k < kMaxCandidates; ++a) {
+    if (a == i || a == skip_a || a == skip_b) continue;
+    const double ar = grid_cones[a].fwd_m - grid_cones[i].fwd_m, ac = grid_cones[a].left_m - grid_cones[i].left_m;
+    const double da = std::sqrt(ar * ar + ac * ac);
+    if (da > pair_cells || da < 1.0) continue;
+    cand[k] = a, cr[k] = ar, cc[k] = ac, cd[k] = da;
+    ++k;
+  }
+  // The straightest continuation first, then the nearest: score = summed distance over the reach plus twice
+  // (1 + cos angle), 0 for cones exactly opposite. Cones 2 m apart pick their neighbours over the cones 4 m
+  // away on the same line; across a 3 m track with cones 5 m apart, a cone's pair of its boundary neighbours
+  // (180 deg) beats a neighbour and a cone of the other side (about 130 deg, though nearer).
+  double best = 1e18;
+  for (int a = 0; a < k; ++a)
+    for (int b = a + 1; b < k; ++b) {
+      const double cos_ab = (cr[a] * cr[b] + cc[a] * cc[b]) / (cd[a] * cd[b]);
+      if (cos_ab > pair_cos) continue;  // not opposite enough
+      const double score = (cd[a] + cd[b]) / pair_cells + 2.0 * (1.0 + cos_ab);
+      if (score >= best) continue;
+      best = score;
+      out = {cand[a], cand[b]};
+    }
+  return best;
+}
 
 TrackEstimate CostBlur::Impl::estimate(const cv::Mat& occ8) {
   TrackEstimate est;
@@ -264,41 +305,26 @@ int CostBlur::Impl::add_links(const cv::Mat& occ8, const std::vector<std::uint32
     nearest[i] = {n1, n2};
   }
   // The boundary pair of each cone: two cones on nearly opposite sides of it (see BlurParams::link_pair_max_m).
-  const double pair_cells = params.link_pair_max_m / resolution_m;
-  const double pair_cos = std::cos(params.link_pair_min_angle_deg * kTwoPi / 360.0);
+  for (int i = 0; i < n; ++i) pair_score[i] = choose_pair(i, n, -1, -1, pair[i]);
+  // A cone whose chosen partner has a pair of its own without it asks again without that partner. At a bend the
+  // straightest line through a boundary cone can run across the track: at a bend of the shared layout `thin` a left
+  // cone B's two left neighbours lie 128 degrees apart as seen from it, while its next left neighbour and a right
+  // cone 4.5 m away lie 169 degrees apart, so B picked those two; the left cone before B picked B, B did not pick
+  // it, and the boundary had a 4 m gap the planned path went through. The right cone keeps its own boundary's
+  // neighbours and never picks B, so B asks again without it and takes its boundary neighbours. The first pass's
+  // choices decide who refuses whom, so the order of the cones does not matter.
   for (int i = 0; i < n; ++i) {
-    pair[i] = {-1, -1};
-    pair_score[i] = 1e18;
-    if (pair_cells <= 0.0) continue;
-    // Candidates: the cones within reach (a boundary cone has a handful).
-    constexpr int kMaxCandidates = 16;
-    int cand[kMaxCandidates];
-    double cr[kMaxCandidates], cc[kMaxCandidates], cd[kMaxCandidates];
-    int k = 0;
-    for (int a = 0; a < n && k < kMaxCandidates; ++a) {
-      if (a == i) continue;
-      const double ar = grid_cones[a].fwd_m - grid_cones[i].fwd_m, ac = grid_cones[a].left_m - grid_cones[i].left_m;
-      const double da = std::sqrt(ar * ar + ac * ac);
-      if (da > pair_cells || da < 1.0) continue;
-      cand[k] = a, cr[k] = ar, cc[k] = ac, cd[k] = da;
-      ++k;
+    repaired[i] = pair[i];
+    repaired_score[i] = pair_score[i];
+    int refused[2] = {-1, -1};
+    for (int k = 0; k < 2; ++k) {
+      const int j = pair[i][k];
+      if (j >= 0 && pair[j][0] >= 0 && pair[j][0] != i && pair[j][1] != i) refused[k] = j;
     }
-    // The straightest continuation first, then the nearest: score = summed distance over the reach plus twice
-    // (1 + cos angle), 0 for cones exactly opposite. Cones 2 m apart pick their neighbours over the cones 4 m
-    // away on the same line; across a 3 m track with cones 5 m apart, a cone's pair of its boundary neighbours
-    // (180 deg) beats a neighbour and a cone of the other side (about 130 deg, though nearer).
-    double best = 1e18;
-    for (int a = 0; a < k; ++a)
-      for (int b = a + 1; b < k; ++b) {
-        const double cos_ab = (cr[a] * cr[b] + cc[a] * cc[b]) / (cd[a] * cd[b]);
-        if (cos_ab > pair_cos) continue;  // not opposite enough
-        const double score = (cd[a] + cd[b]) / pair_cells + 2.0 * (1.0 + cos_ab);
-        if (score >= best) continue;
-        best = score;
-        pair[i] = {cand[a], cand[b]};
-      }
-    pair_score[i] = best;
+    if (refused[0] < 0 && refused[1] < 0) continue;
+    repaired_score[i] = choose_pair(i, n, refused[0], refused[1], repaired[i]);
   }
+  for (int i = 0; i < n; ++i) pair[i] = repaired[i], pair_score[i] = repaired_score[i];
   const auto picks = [&](int i, int j) { return pair[i][0] == j || pair[i][1] == j; };
   // A cone without a pair is the last of its boundary in view: it continues one boundary only. Two cones that
   // picked it lie less than link_pair_min_angle_deg apart as seen from it (or it would have paired them), so they

@@ -528,6 +528,33 @@ TEST(ConeLinks, TheLastConesOfTheTwoBoundariesInViewAreNotJoinedAcross) {
   EXPECT_GE(least_right, 80) << "the right boundary's last gap is open";
 }
 
+TEST(ConeLinks, AtABendABoundaryConeIsNotTakenFromItsNeighbourByAStraighterLineAcrossTheTrack) {
+  // The bend of the shared layout `thin` where the kart left the track, as the kart saw it 20 m after its start:
+  // the left boundary A (5.3, 1.0), B (8.7, -1.2), C (12.6, 0.2) turns by 53 degrees at B, so B's own neighbours
+  // lie 128 degrees apart as seen from it, while the right cone R (4.8, -3.4) lies 169 degrees from C: the
+  // straightest line through B runs across the track. B picked C and R, A picked B, R picked its own neighbours,
+  // and the left boundary had a 4.05 m gap between A and B that the planned path went through.
+  const std::vector<synthetic::Cone> cones = {
+      synthetic::fs_cone(1.3, 2.4),  synthetic::fs_cone(5.3, 1.0),  synthetic::fs_cone(8.7, -1.2),
+      synthetic::fs_cone(12.6, 0.2), synthetic::fs_cone(0.8, -1.9), synthetic::fs_cone(4.8, -3.4),
+      synthetic::fs_cone(7.9, -6.2), synthetic::fs_cone(11.1, -6.8)};
+  int least_ab = 100;
+  std::vector<int> across[2];
+  for (bool pairs : {false, true}) {
+    CostGrid grid;
+    FrameStats stats;
+    ASSERT_TRUE(grid_of_cones(cones, pairs, grid, stats));
+    // The middle third of A-B, and of B-R (across the track).
+    for (double t = 1.0 / 3.0; t <= 2.0 / 3.0 + 1e-9; t += 1.0 / 30.0) {
+      if (pairs) least_ab = std::min(least_ab, max_cost_near(grid, 5.3 + 3.4 * t, 1.0 - 2.2 * t, 0.2));
+      across[pairs].push_back(grid.at(grid.row_of(8.7 - 3.9 * t), grid.col_of(-1.2 - 2.2 * t)));
+    }
+  }
+  EXPECT_GE(least_ab, 80) << "the left boundary's gap between A and B is open";
+  for (std::size_t k = 0; k < across[0].size(); ++k)
+    EXPECT_LE(across[1][k], across[0][k] + 1) << "a link joins B to the right boundary, point " << k;
+}
+
 // --- blind-zone memory ---
 
 // A kart braking to a stop before a wall of Formula Student cones (0.325 m) 0.8 m apart across a 5 m corridor: the
