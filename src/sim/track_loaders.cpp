@@ -467,6 +467,18 @@ Track parse_fssim_yaml(const std::string& text, const TrackLoadOptions& o, const
       throw TrackError(at_line(where, line_of(n), "value " + n.Scalar() + " is out of range (|v| <= 1e5)"));
     return *v;
   };
+  // A key's list of [x, y] (a third value, as some files carry, is ignored); an absent or null list is empty.
+  const auto points = [&](const std::string& key, const YAML::Node& value, const char* element) {
+    std::vector<Point2> out;
+    if (value.IsNull()) return out;
+    if (!value.IsSequence()) throw TrackError(at_line(where, line_of(value), key + " must be a list of [x, y]"));
+    for (const auto& p : value) {
+      if (!p.IsSequence() || p.size() < 2 || p.size() > 3)
+        throw TrackError(at_line(where, line_of(p), std::string("a ") + element + " must be [x, y]"));
+      out.push_back({scalar(p[0]), scalar(p[1])});
+    }
+    return out;
+  };
   std::vector<Point2> timekeeping;
   bool have_left = false, have_right = false;
   for (const auto& kv : root) {
@@ -486,24 +498,13 @@ Track parse_fssim_yaml(const std::string& text, const TrackLoadOptions& o, const
       continue;
     } else if (key == "tk_device") {
       // Timekeeping photocells: not part of the corridor; on an open track the last line is the finish.
-      if (value.IsNull()) continue;
-      if (!value.IsSequence()) throw TrackError(at_line(where, line_of(value), "tk_device must be a list of [x, y]"));
-      for (const auto& p : value) {
-        if (!p.IsSequence() || p.size() < 2 || p.size() > 3)
-          throw TrackError(at_line(where, line_of(p), "a tk_device must be [x, y]"));
-        timekeeping.push_back({scalar(p[0]), scalar(p[1])});
-      }
+      const std::vector<Point2> cells = points(key, value, "tk_device");
+      timekeeping.insert(timekeeping.end(), cells.begin(), cells.end());
       continue;
     } else {
       throw TrackError(at_line(where, line_of(kv.first), "unknown key '" + key + "'"));
     }
-    if (value.IsNull()) continue;
-    if (!value.IsSequence()) throw TrackError(at_line(where, line_of(value), key + " must be a list of [x, y]"));
-    for (const auto& cone : value) {
-      if (!cone.IsSequence() || cone.size() < 2 || cone.size() > 3)
-        throw TrackError(at_line(where, line_of(cone), "a cone must be [x, y]"));
-      track.cones.push_back({scalar(cone[0]), scalar(cone[1]), kind});
-    }
+    for (const Point2& p : points(key, value, "cone")) track.cones.push_back({p.x_m, p.y_m, kind});
   }
   if (!have_left || !have_right) throw TrackError(where + ":1: cones_left and cones_right are required");
   recover_geometry(track, o, where);
