@@ -5,6 +5,7 @@
 
 #include "kart/common/config.hpp"
 #include "kart/planning/confirmed_corridor.hpp"
+#include "track_grids.hpp"
 
 using kart::CostGrid;
 using kart::control::PathPoint;
@@ -12,17 +13,8 @@ using namespace kart::planning;
 
 namespace {
 
-/// 30 m ahead, 10 m wide, 0.1 m cells, the base 5 m from the rear edge.
-CostGrid empty_grid() {
-  CostGrid g;
-  g.rows = 300;
-  g.cols = 100;
-  g.resolution_m = 0.1;
-  g.origin_x_m = -5.0;
-  g.origin_y_m = 5.0;
-  g.cost.assign(static_cast<std::size_t>(g.rows) * g.cols, 0);
-  return g;
-}
+/// 25 m ahead, 10 m wide, 0.1 m cells, the base 5 m from the rear edge.
+CostGrid empty_grid() { return kart::planning::testing::grid_at(300, 100, -5.0, 5.0); }
 
 /// Cones every `spacing` metres along y = `y` from x0 to x1, each the core of a blurred cone: cost 70 and more
 /// within 0.25 m (0.85 sigma for the narrowest blur perception uses, 0.3 m).

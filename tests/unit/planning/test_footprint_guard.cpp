@@ -6,6 +6,7 @@
 #include "kart/common/vehicle.hpp"
 #include "kart/planning/footprint_guard.hpp"
 #include "kart/planning/planner_params.hpp"
+#include "track_grids.hpp"
 
 using kart::CostGrid;
 using kart::VehicleParams;
@@ -14,16 +15,7 @@ using namespace kart::planning;
 namespace {
 
 /// 30 m ahead, 20 m wide, 0.1 m cells, the base 5 m from the rear edge.
-CostGrid empty_grid() {
-  CostGrid g;
-  g.rows = 350;
-  g.cols = 200;
-  g.resolution_m = 0.1;
-  g.origin_x_m = -5.0;
-  g.origin_y_m = 10.0;
-  g.cost.assign(static_cast<std::size_t>(g.rows) * g.cols, 0);
-  return g;
-}
+CostGrid empty_grid() { return kart::planning::testing::grid_at(350, 200, -5.0, 10.0); }
 
 /// The saturated core of a blurred cone: cost 100 within `radius` of (x, y) in base.
 void cone(CostGrid& g, double x, double y, double radius = 0.25) {

@@ -11,21 +11,28 @@
 
 namespace kart::planning::testing {
 
-/// A grid with the base origin at its centre cell's rear-left corner offset so that cell (rows/2, cols/2) is at
-/// base (lidar_x_m, 0): like a perception grid centred on the LiDAR.
-inline CostGrid empty_grid(int rows, int cols, double resolution_m = 0.1, std::int8_t fill = 0,
-                           double lidar_x_m = 0.6) {
+/// A grid of `fill` whose rear-left corner is at base (origin_x_m, origin_y_m).
+inline CostGrid grid_at(int rows, int cols, double origin_x_m, double origin_y_m, double resolution_m = 0.1,
+                        std::int8_t fill = 0) {
   CostGrid g;
   g.rows = rows;
   g.cols = cols;
   g.resolution_m = resolution_m;
-  g.origin_x_m = lidar_x_m - (rows / 2 + 0.5) * resolution_m;
-  g.origin_y_m = (cols / 2 + 0.5) * resolution_m;
+  g.origin_x_m = origin_x_m;
+  g.origin_y_m = origin_y_m;
   g.cost.assign(static_cast<std::size_t>(rows) * cols, fill);
   g.quality = GridQuality::ok;
   g.stamp_ns = 1'700'000'000'000'000'000LL;
   g.seq = 1;
   return g;
+}
+
+/// A grid with the base origin at its centre cell's rear-left corner offset so that cell (rows/2, cols/2) is at
+/// base (lidar_x_m, 0): like a perception grid centred on the LiDAR.
+inline CostGrid empty_grid(int rows, int cols, double resolution_m = 0.1, std::int8_t fill = 0,
+                           double lidar_x_m = 0.6) {
+  return grid_at(rows, cols, lidar_x_m - (rows / 2 + 0.5) * resolution_m, (cols / 2 + 0.5) * resolution_m,
+                 resolution_m, fill);
 }
 
 struct Cone {
